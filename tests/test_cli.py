@@ -1,5 +1,6 @@
 """The ridelab command: outputs of a default run, redrawing, init, and bad input."""
 
+import os
 import pathlib
 import re
 
@@ -188,15 +189,34 @@ def test_spectral_run_and_transmissibility_figure(tmp_path, seed_run):
     assert r.exit_code == 0 and (seed_run / "fig_transmissibility.png").stat().st_size > 1000
 
 
+def _processes_with(marker: str) -> list[int]:
+    """Pids of the live processes whose environment holds ``marker`` (Linux /proc)."""
+    pids = []
+    for d in pathlib.Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                if marker.encode() in (d / "environ").read_bytes():
+                    pids.append(int(d.name))
+            except OSError:   # ended meanwhile, or not ours
+                pass
+    return pids
+
+
 def test_command_in_its_own_process_draws_with_the_painter(tmp_path):
-    # `python -m ridelab` is ridelab's own entry point: figures come from the spawned painter
+    # `python -m ridelab` is ridelab's own entry point: figures come from the painter process,
+    # and the command ends (os._exit) with nothing left running: no painter outlives it
     import subprocess
     import sys
+    import uuid
 
     out = tmp_path / "o"
+    marker = f"RIDELAB_TEST_MARKER={uuid.uuid4().hex}"
+    env = dict(os.environ, RIDELAB_TEST_MARKER=marker.split("=", 1)[1])
     p = subprocess.run([sys.executable, "-m", "ridelab", "run", "--out", str(out), "-q"],
-                       capture_output=True, text=True, timeout=300)
+                       capture_output=True, text=True, timeout=300, env=env)
     assert p.returncode == 0, p.stderr
+    if pathlib.Path("/proc/self/environ").exists():
+        assert _processes_with(marker) == []
     for f in FIGURES:
         assert (out / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     html = (out / "report.html").read_text()

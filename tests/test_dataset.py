@@ -95,6 +95,22 @@ def test_grid_run_folder_reads_back(tmp_path):
         back.metrics, res.metrics, rtol=1e-8)
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         "pareto.csv", "results.csv", "results.mat", "results.nc", "seed_stats.csv", "study.toml"]
+    # written without xarray, the files are what xarray and pandas make of the same results:
+    # results.nc reads back identical to the Dataset (values, dims, attributes) ...
+    ds = to_dataset(res)
+    nc = read_netcdf(tmp_path / "results.nc")
+    assert nc.drop_vars("pareto_front").identical(ds)
+    assert nc["pareto_front"].dims == ("case", "damper") and set(np.unique(nc["pareto_front"])) == {0, 1}
+    # ... and the CSV files hold the pandas tables, to the 9 significant digits written
+    import pandas as pd
+    from ridelab.dataset import seed_stats
+    from ridelab.pareto import front_table
+
+    for name, want in [("seed_stats.csv", seed_stats(ds)),
+                       ("pareto.csv", front_table(ds, **(res.study.pareto or {})))]:
+        got = pd.read_csv(tmp_path / name)
+        assert list(got.columns) == list(want.columns), name
+        pd.testing.assert_frame_equal(got, want, check_dtype=False, rtol=1e-8, obj=name)
 
 
 def test_seed_stats_csv_rows_match_the_dataset():

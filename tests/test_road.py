@@ -83,6 +83,20 @@ def test_fft_synthesis_equals_direct_sum(spacing):
     assert np.max(np.abs(s - se)) < 1e-9 * np.max(np.abs(se))
 
 
+@pytest.mark.parametrize("spacing", ["equal", "offset"])
+def test_numpy_profile_equals_direct_sum(spacing):
+    # Waves.profile (the figures' FFT path, NumPy only) against eq. (5) summed directly,
+    # with the same 1e-9-of-peak bound as the compiled path above
+    w = RoadSpec(band=(0.5, 50.0), n_waves=512, spacing=spacing).waves(seed=5)
+    K, dx = fft_length(w.period, 0.0025)
+    n = K + 1000   # past the FFT period: the wrap-around of J mod K is exercised
+    J = np.unique(np.r_[0:1000, K - 1000:n, np.linspace(0, n - 1, 3000).astype(int)])
+    ye = w.elevation(dx * J)   # the direct sum at a subset (all of it would take seconds)
+    assert np.max(np.abs(w.profile(dx, n)[J] - ye)) < 1e-9 * np.max(np.abs(ye))
+    # off the FFT grid it is the direct sum itself
+    assert np.array_equal(w.profile(dx * 1.01, 50), w.elevation(dx * 1.01 * np.arange(50)))
+
+
 def test_offset_spacing_does_not_recur_within_four_lengths():
     r = RoadSpec(band=(0.5, 50.0), n_waves=512, spacing="offset", length=100.0)
     w = r.waves(seed=2)

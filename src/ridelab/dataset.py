@@ -12,7 +12,11 @@ and the parameters a grid varies over cases ``case_<table>_<key>``.
 The file is netCDF-4 written by the netCDF4 library; text (case and damper
 names) is stored as char arrays so that MATLAB's ``ncread`` returns char
 matrices (``ncread('results.nc', 'dva')`` gives the case x damper x speed x
-seed array, dimensions in reverse order as MATLAB shows them).
+seed array, dimensions in reverse order as MATLAB shows them).  It is the
+file ``xarray.Dataset.to_netcdf`` writes (same dimensions, encodings and
+attributes; ``xarray.open_dataset`` reads it back equal), written from
+:func:`layout`'s NumPy arrays so that ``ridelab run`` need not import xarray
+and pandas (0.7 s) for it.
 """
 
 from __future__ import annotations
@@ -62,6 +66,33 @@ def to_dataset(results):
     """
     import xarray as xr
 
+    data, coords, attrs = layout(results)
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def layout(results) -> tuple[dict, dict, dict]:
+    """The contents of :func:`to_dataset` as plain NumPy arrays.
+
+    Parameters
+    ----------
+    results : ridelab.results.Results
+        A finished study: its cases' tags, metrics and the study they came from.
+
+    Returns
+    -------
+    data : dict
+        ``{name: (dims, ndarray, attrs)}`` of the data variables (text as
+        object arrays of ``str``).
+    coords : dict
+        The same for the coordinates ``case``, ``damper``, ``speed`` (km/h), ``seed``.
+    attrs : dict
+        Global attributes.
+
+    Notes
+    -----
+    ``{**coords, **data}`` is what :mod:`ridelab.pareto` and :func:`seed_stats`
+    accept in place of the Dataset.
+    """
     from . import __version__
     from .grid import case_studies
 
@@ -153,11 +184,10 @@ def to_dataset(results):
         "speed": ("speed", np.array(speeds), {"units": "km h-1", "long_name": "forward speed"}),
         "seed": ("seed", np.array(seeds, dtype=np.int64), {"long_name": "road phase seed"}),
     }
-    ds = xr.Dataset(data, coords=coords)
-    ds.attrs = {"title": f"ridelab study {study.name}", "study": study.name,
-                "method": results.method, "source": f"ridelab {__version__}",
-                "Conventions": "CF-1.8"}
-    return ds
+    attrs = {"title": f"ridelab study {study.name}", "study": study.name,
+             "method": results.method, "source": f"ridelab {__version__}",
+             "Conventions": "CF-1.8"}
+    return data, coords, attrs
 
 
 def _lookup(src: dict, path: str):
@@ -173,7 +203,7 @@ def _lookup(src: dict, path: str):
 
 
 def write_netcdf(ds, path) -> pathlib.Path:
-    """Write ``ds`` as netCDF-4 (netCDF4 engine), atomically; text as char arrays.
+    """Write ``ds`` as netCDF-4 (netCDF4 library), atomically; text as char arrays.
 
     Parameters
     ----------
@@ -187,17 +217,55 @@ def write_netcdf(ds, path) -> pathlib.Path:
     pathlib.Path
         ``path``.
     """
+    def plain(variables):
+        return {k: (v.dims, v.values, dict(v.attrs)) for k, v in variables.items()}
+
+    return _write(plain(ds.data_vars), plain(ds.coords), dict(ds.attrs), path)
+
+
+def _write(data: dict, coords: dict, attrs: dict, path) -> pathlib.Path:
+    """results.nc from ``{name: (dims, values, attrs)}`` as xarray's ``to_netcdf`` encodes it:
+    floats zlib level 4 (with shuffle) and ``_FillValue`` NaN; text UTF-8 in char arrays
+    along a dimension ``string<N>`` with ``_Encoding = "utf-8"``; integers as they are."""
+    import netCDF4
+
     from .results import atomic_path
 
     path = pathlib.Path(path)
-    enc = {}
-    for name, var in {**ds.data_vars, **ds.coords}.items():
-        if var.dtype == object:
-            enc[name] = {"dtype": "S1"}
-        elif var.dtype.kind == "f":
-            enc[name] = {"zlib": True, "complevel": 4, "_FillValue": np.nan}
     with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=enc)
+        nc = netCDF4.Dataset(tmp, "w", format="NETCDF4")
+        try:
+            def dims_of(dims):
+                return (dims,) if isinstance(dims, str) else tuple(dims)
+
+            for name, (dims, values, _) in coords.items():
+                nc.createDimension(dims_of(dims)[0], len(values))
+            for name, (dims, values, var_attrs) in {**data, **coords}.items():
+                dims, values = dims_of(dims), np.asarray(values)
+                if values.dtype == object or values.dtype.kind == "U":
+                    raw = np.array([str(v).encode("utf-8") for v in values.ravel()])
+                    width = max(raw.dtype.itemsize, 1)
+                    chars = np.frombuffer(raw.astype(f"S{width}").tobytes(), dtype="S1")
+                    sdim = f"string{width}"
+                    if sdim not in nc.dimensions:
+                        nc.createDimension(sdim, width)
+                    var = nc.createVariable(name, "S1", dims + (sdim,))
+                    var.set_auto_chartostring(False)
+                    var[:] = chars.reshape(values.shape + (width,))
+                    var.setncatts({**var_attrs, "_Encoding": "utf-8"})
+                elif values.dtype.kind == "f":
+                    var = nc.createVariable(name, values.dtype, dims, zlib=True, complevel=4,
+                                            shuffle=True, fill_value=np.nan)
+                    var.set_auto_maskandscale(False)
+                    var[:] = values
+                    var.setncatts(var_attrs)
+                else:
+                    var = nc.createVariable(name, values.dtype, dims)
+                    var[:] = values
+                    var.setncatts(var_attrs)
+            nc.setncatts(attrs)
+        finally:
+            nc.close()
     return path
 
 
@@ -230,9 +298,9 @@ def write_pareto_figure(results, folder, ds=None) -> list[pathlib.Path]:
         The study's results; its ``study.pareto`` settings pick the objectives.
     folder : str or path-like
         Run folder to write ``fig_pareto.png`` in.
-    ds : xarray.Dataset, optional
-        The results as :func:`to_dataset` gives them, if already made
-        (default: made here).
+    ds : xarray.Dataset or dict, optional
+        The results as :func:`to_dataset` gives them (or ``{**coords, **data}``
+        of :func:`layout`), if already made (default: made here).
 
     Returns
     -------
@@ -243,7 +311,9 @@ def write_pareto_figure(results, folder, ds=None) -> list[pathlib.Path]:
 
     if len({c["damper"] for c in results.cases}) <= 2:
         return []
-    ds = to_dataset(results) if ds is None else ds
+    if ds is None:
+        data, coords, _ = layout(results)
+        ds = {**coords, **data}
     settings = dict(results.study.pareto or {})
     return [pareto.write_figure(ds, pathlib.Path(folder) / "fig_pareto.png", **settings)]
 
@@ -268,31 +338,28 @@ def write_study_outputs(results, folder, figures: bool = True) -> list[pathlib.P
         The files written, results.nc first.
     """
     from . import pareto
+    from .results import atomic_path, write_csv
 
     folder = pathlib.Path(folder)
-    ds = to_dataset(results)
+    data, coords, attrs = layout(results)
+    ds = {**coords, **data}       # what pareto and seed_stats read, without xarray
     written = []
-    if ds.sizes["damper"] > 1:
+    if len(coords["damper"][1]) > 1:
         settings = dict(results.study.pareto or {})
         front = pareto.front_mask(ds, **settings)
-        ds["pareto_front"] = (("case", "damper"), front.astype(np.int8),
-                              {"units": "1", "long_name": "1 if the design is non-dominated "
-                               f"in {', '.join(settings.get('objectives', pareto.DEFAULT))}"})
-        table = pareto.front_table(ds, **settings)
-        from .results import atomic_path
-
+        data["pareto_front"] = (("case", "damper"), front.astype(np.int8),
+                                {"units": "1", "long_name": "1 if the design is non-dominated "
+                                 f"in {', '.join(settings.get('objectives', pareto.DEFAULT))}"})
         with atomic_path(folder / "pareto.csv") as tmp:
-            table.to_csv(tmp, index=False, float_format="%.9g")
+            write_csv(tmp, pareto.front_columns(ds, **settings), missing="")
         written.append(folder / "pareto.csv")
         if figures:
             written += write_pareto_figure(results, folder, ds)
-    if ds.sizes["seed"] > 1:
-        from .results import atomic_path
-
+    if len(coords["seed"][1]) > 1:
         with atomic_path(folder / "seed_stats.csv") as tmp:
-            seed_stats(ds).to_csv(tmp, index=False, float_format="%.9g")
+            write_csv(tmp, _seed_stats_columns(ds), missing="")
         written.append(folder / "seed_stats.csv")
-    written.insert(0, write_netcdf(ds, folder / "results.nc"))
+    written.insert(0, _write(data, coords, attrs, folder / "results.nc"))
     return written
 
 
@@ -306,8 +373,9 @@ def seed_stats(ds):
 
     Parameters
     ----------
-    ds : xarray.Dataset
-        Results as :func:`to_dataset` gives them.
+    ds : xarray.Dataset or dict
+        Results as :func:`to_dataset` gives them, or ``{**coords, **data}`` of
+        :func:`layout`.
 
     Returns
     -------
@@ -316,19 +384,23 @@ def seed_stats(ds):
     """
     import pandas as pd
 
+    return pd.DataFrame(_seed_stats_columns(ds))
+
+
+def _seed_stats_columns(ds) -> dict:
+    from .pareto import values
     from .results import COLUMNS
 
-    C, D, V = ds.sizes["case"], ds.sizes["damper"], ds.sizes["speed"]
-    cols = {"case": np.repeat(ds["case"].values.astype(str), D * V),
-            "damper": np.tile(np.repeat(ds["damper"].values.astype(str), V), C),
-            "speed_kmh": np.tile(ds["speed"].values, C * D),
-            "n_seeds": ds["n_seeds"].values.ravel()}
+    C, D, V = (len(values(ds, k)) for k in ("case", "damper", "speed"))
+    keep = values(ds, "n_seeds").ravel() > 0
+    cols = {"case": np.repeat(values(ds, "case").astype(str), D * V),
+            "damper": np.tile(np.repeat(values(ds, "damper").astype(str), V), C),
+            "speed_kmh": np.tile(values(ds, "speed"), C * D),
+            "n_seeds": values(ds, "n_seeds").ravel()}
     for m in METRICS:
         unit = COLUMNS[m][len(m):]
         for stat in ("mean", "std", "ci95"):
-            cols[f"{m}_{stat}{unit}"] = ds[f"{stat}_{m}"].values.ravel()
-    df = pd.DataFrame(cols)
-    df = df[df["n_seeds"] > 0].reset_index(drop=True)
+            cols[f"{m}_{stat}{unit}"] = values(ds, f"{stat}_{m}").ravel()
     if C == 1:
-        df = df.drop(columns="case")
-    return df
+        del cols["case"]
+    return {k: v[keep] for k, v in cols.items()}

@@ -1,9 +1,12 @@
 """The painter: a second process that draws a run's figures while the first writes its files.
 
-``ridelab run`` starts it before simulating (spawned, so it is safe beside the
-kernel's threads), so that importing matplotlib overlaps the simulation, and
-drawing the figures overlaps writing results.csv/.mat/.nc.  This module imports
-nothing heavy itself: the spawned process loads it to find its functions.
+``ridelab run`` starts it before simulating, so that importing matplotlib and
+drawing the figures that depend on the study alone (damper, road) overlap the
+simulation, and drawing the sweep figures overlaps writing
+results.csv/.mat/.nc.  On Linux the process is forked before the kernel's
+threads exist (it starts with the parent's imports and ends without an
+interpreter teardown); elsewhere it is spawned.  This module imports nothing
+heavy itself: a spawned process loads it to find its functions.
 """
 
 from __future__ import annotations
@@ -28,8 +31,9 @@ def _main_is_ridelab() -> bool:
     """Whether ``__main__`` is the ``ridelab`` command itself.
 
     A spawned process re-runs the ``__main__`` module (Python's multiprocessing
-    rule): only ridelab's own entry points are known to guard against it.  From
-    any other program (a user's script, pytest) the figures are drawn in-process.
+    rule), and a forked one is safe only in a process without threads: only
+    ridelab's own entry points are known to meet both.  From any other program
+    (a user's script, pytest) the figures are drawn in-process.
     """
     import os
     import sys
@@ -56,8 +60,15 @@ class Painter:
         self.pool = None
         if not _main_is_ridelab():
             return
+        import sys
+        import threading
+
+        # fork: no re-import, no teardown at exit (0.4 s each way); only while this
+        # process has no other thread, and on Linux (fork is unsafe on macOS)
+        method = "fork" if sys.platform.startswith("linux") and threading.active_count() == 1 \
+            else "spawn"
         try:
-            self.pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
+            self.pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context(method),
                                             initializer=warm_up)
             self.pool.submit(int)  # start the process now
         except (OSError, RuntimeError):
@@ -102,11 +113,24 @@ class Painter:
                 return wait
         return lambda: fn(*args)   # in this process: run when waited for, in the caller's order
 
-    def close(self):
-        """Let the process end (its teardown overlaps the caller's remaining work)."""
+    def close(self, cancel: bool = False):
+        """End the process and wait for it: nothing of it outlives the command.
+
+        Parameters
+        ----------
+        cancel : bool, default False
+            Drop the work not yet started (after an error).
+        """
         if self.pool is not None:
-            self.pool.shutdown(wait=False)
+            self.pool.shutdown(wait=True, cancel_futures=cancel)
             self.pool = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        self.close(cancel=exc_type is not None)
+        return False
 
 
 def start_painter() -> Painter:
@@ -115,7 +139,8 @@ def start_painter() -> Painter:
 
 
 def prepare(study, method: str) -> None:
-    """Before the results exist: the spectral curves of the sweep figures (see :mod:`ridelab.plots`).
+    """Before the results exist: the spectral curves of the sweep figures, and the
+    figures of the study alone (damper, road) as PNG bytes (see :mod:`ridelab.plots`).
 
     Parameters
     ----------
@@ -125,9 +150,10 @@ def prepare(study, method: str) -> None:
         ``"time"`` or ``"spectral"``; curves are made for a time-domain run on a
         random road only (see :func:`ridelab.plots.spectral_curves`).
     """
-    from .plots import spectral_curves
+    from .plots import render_study_figures, spectral_curves
 
     _PREPARED["spectral"] = spectral_curves(study, method)
+    _PREPARED["rendered"] = render_study_figures(study)
 
 
 def paint(results, folder, big: bool) -> None:
@@ -148,5 +174,6 @@ def paint(results, folder, big: bool) -> None:
     if not big:
         from .plots import write_figures
 
-        write_figures(results, folder, spectral=_PREPARED.pop("spectral", None))
+        write_figures(results, folder, spectral=_PREPARED.pop("spectral", None),
+                      rendered=_PREPARED.pop("rendered", None))
     write_pareto_figure(results, folder)

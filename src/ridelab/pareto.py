@@ -66,14 +66,34 @@ def non_dominated(F) -> np.ndarray:
     return mask
 
 
+def values(ds, name: str) -> np.ndarray:
+    """The array of variable ``name`` of a results Dataset or of its plain form.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset or dict
+        Results as :func:`ridelab.dataset.to_dataset` gives them, or
+        ``{name: (dims, values, attrs)}`` as :func:`ridelab.dataset.layout`
+        gives them (coordinates and data variables together).
+    name : str
+        Variable or coordinate name.
+
+    Returns
+    -------
+    ndarray
+    """
+    v = ds[name]
+    return np.asarray(v[1] if isinstance(v, tuple) else v.values)
+
+
 def objective_values(ds, speeds_kmh=None, objectives=DEFAULT, aggregate: str = "mean") -> np.ndarray:
     """Objective values, shape (case, damper, len(objectives)), from a results Dataset.
 
     Parameters
     ----------
-    ds : xarray.Dataset
-        Results as :func:`ridelab.dataset.to_dataset` gives them (the
-        ``mean_<metric>`` variables over seeds are used).
+    ds : xarray.Dataset or dict
+        Results as :func:`ridelab.dataset.to_dataset` gives them, or their plain
+        form (see :func:`values`); the ``mean_<metric>`` variables over seeds are used.
     speeds_kmh : sequence of float, optional
         Speeds compared, km/h; each must be a speed of ``ds`` (default: all).
     objectives : sequence of str, default ("dva", "tdl", "sdd")
@@ -87,17 +107,16 @@ def objective_values(ds, speeds_kmh=None, objectives=DEFAULT, aggregate: str = "
     ndarray, shape (case, damper, len(objectives))
         In the objectives' units (m/s^2 for ``dva``, m for ``sdd``, 1 for ``tdl``).
     """
-    sel = ds
+    pick = slice(None)
     if speeds_kmh is not None:
-        have = ds["speed"].values
+        have = values(ds, "speed")
         pick = [int(np.argmin(np.abs(have - v))) for v in speeds_kmh]
         for v, j in zip(speeds_kmh, pick):
             if not np.isclose(have[j], v, rtol=1e-9, atol=1e-9):
                 raise ValueError(f"pareto: {v:g} km/h is not a speed of the results")
-        sel = ds.isel(speed=pick)
     out = []
     for o in objectives:
-        a = sel[f"mean_{o}"].values  # (case, damper, speed)
+        a = values(ds, f"mean_{o}")[:, :, pick]  # (case, damper, speed)
         with np.errstate(invalid="ignore"):
             # NaN anywhere (a missing speed) makes the design's objective NaN
             v = a.max(axis=2) if aggregate == "max" else a.mean(axis=2)
@@ -110,9 +129,9 @@ def front_mask(ds, speeds_kmh=None, objectives=DEFAULT, aggregate: str = "mean")
 
     Parameters
     ----------
-    ds : xarray.Dataset
-        Results as :func:`ridelab.dataset.to_dataset` gives them (the
-        ``mean_<metric>`` variables over seeds are used).
+    ds : xarray.Dataset or dict
+        Results as :func:`ridelab.dataset.to_dataset` gives them, or their plain
+        form (see :func:`values`); the ``mean_<metric>`` variables over seeds are used.
     speeds_kmh : sequence of float, optional
         Speeds compared, km/h; each must be a speed of ``ds`` (default: all).
     objectives : sequence of str, default ("dva", "tdl", "sdd")
@@ -140,9 +159,9 @@ def front_table(ds, speeds_kmh=None, objectives=DEFAULT, aggregate: str = "mean"
 
     Parameters
     ----------
-    ds : xarray.Dataset
-        Results as :func:`ridelab.dataset.to_dataset` gives them (the
-        ``mean_<metric>`` variables over seeds are used).
+    ds : xarray.Dataset or dict
+        Results as :func:`ridelab.dataset.to_dataset` gives them, or their plain
+        form (see :func:`values`); the ``mean_<metric>`` variables over seeds are used.
     speeds_kmh : sequence of float, optional
         Speeds compared, km/h; each must be a speed of ``ds`` (default: all).
     objectives : sequence of str, default ("dva", "tdl", "sdd")
@@ -157,34 +176,59 @@ def front_table(ds, speeds_kmh=None, objectives=DEFAULT, aggregate: str = "mean"
     """
     import pandas as pd
 
+    return pd.DataFrame(front_columns(ds, speeds_kmh, objectives, aggregate))
+
+
+def front_columns(ds, speeds_kmh=None, objectives=DEFAULT, aggregate: str = "mean") -> dict:
+    """The columns of :func:`front_table` (pareto.csv) as ``{name: ndarray}``, without pandas.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset or dict
+        Results as :func:`ridelab.dataset.to_dataset` gives them, or their plain
+        form (see :func:`values`); the ``mean_<metric>`` variables over seeds are used.
+    speeds_kmh : sequence of float, optional
+        Speeds compared, km/h; each must be a speed of ``ds`` (default: all).
+    objectives : sequence of str, default ("dva", "tdl", "sdd")
+        Metrics minimised (names of :data:`ridelab.engine.METRICS`).
+    aggregate : {"mean", "max"}, default "mean"
+        How a design's objective is taken over the speeds: their mean or the
+        worst (largest) value; a speed without a result makes it NaN.
+
+    Returns
+    -------
+    dict
+        Column name to array (float columns float64), rows in the order of
+        :func:`front_table`; no columns when no design has every objective.
+    """
     from .results import COLUMNS
 
     F = objective_values(ds, speeds_kmh, objectives, aggregate)
-    speeds = ds["speed"].values if speeds_kmh is None else np.asarray(speeds_kmh, dtype=float)
-    cases = [str(c) for c in ds["case"].values]
-    dampers = [str(d) for d in ds["damper"].values]
+    speeds = values(ds, "speed") if speeds_kmh is None else np.asarray(speeds_kmh, dtype=float)
+    cases = [str(c) for c in values(ds, "case")]
+    dampers = [str(d) for d in values(ds, "damper")]
+    kinds = values(ds, "damper_type")
     rows = []
     for c in range(F.shape[0]):
         mask = non_dominated(F[c])
         for j in np.flatnonzero(mask):
-            row = {"case": cases[c], "damper": dampers[j],
-                   "damper_type": str(ds["damper_type"].values[j])}
+            row = {"case": cases[c], "damper": dampers[j], "damper_type": str(kinds[j])}
             for p, col in PARAM_COLUMNS.items():
                 if f"damper_{p}" in ds:
-                    v = ds[f"damper_{p}"]
-                    row[col] = float(v.values[c, j] if v.ndim == 2 else v.values[j])
+                    v = values(ds, f"damper_{p}")
+                    row[col] = float(v[c, j] if v.ndim == 2 else v[j])
             for k, o in enumerate(objectives):
                 row[COLUMNS[o]] = F[c, j, k]
             row["speeds_kmh"] = " ".join(f"{v:g}" for v in speeds)
             row["aggregate"] = aggregate
             rows.append(row)
-    df = pd.DataFrame(rows)
-    if df.empty:
-        return df
-    df = df.sort_values(["case", COLUMNS[objectives[0]]], kind="stable").reset_index(drop=True)
-    if len(cases) == 1:
-        df = df.drop(columns="case")
-    return df
+    if not rows:
+        return {}
+    first = COLUMNS[objectives[0]]
+    rows.sort(key=lambda r: (r["case"], r[first]))   # stable: ties keep the damper order
+    cols = {k: [r[k] for r in rows] for k in rows[0] if k != "case" or len(cases) > 1}
+    return {k: np.array(v, dtype=float) if isinstance(v[0], float) else np.array(v, dtype=object)
+            for k, v in cols.items()}
 
 
 def write_figure(ds, path, speeds_kmh=None, objectives=DEFAULT, aggregate: str = "mean",
@@ -197,9 +241,9 @@ def write_figure(ds, path, speeds_kmh=None, objectives=DEFAULT, aggregate: str =
 
     Parameters
     ----------
-    ds : xarray.Dataset
-        Results as :func:`ridelab.dataset.to_dataset` gives them (the
-        ``mean_<metric>`` variables over seeds are used).
+    ds : xarray.Dataset or dict
+        Results as :func:`ridelab.dataset.to_dataset` gives them, or their plain
+        form (see :func:`values`); the ``mean_<metric>`` variables over seeds are used.
     path : str or path-like
         PNG file to write.
     speeds_kmh : sequence of float, optional
@@ -227,12 +271,12 @@ def write_figure(ds, path, speeds_kmh=None, objectives=DEFAULT, aggregate: str =
     plt = pyplot()
 
     F = objective_values(ds, speeds_kmh, objectives, aggregate)
-    cases = [str(c) for c in ds["case"].values][:max_cases]
-    dampers = [str(d) for d in ds["damper"].values]
+    cases = [str(c) for c in values(ds, "case")][:max_cases]
+    dampers = [str(d) for d in values(ds, "damper")]
     others = list(range(1, len(objectives)))
     fig, axes = plt.subplots(len(cases), len(others), figsize=(5.2 * len(others), 4.0 * len(cases)),
                              squeeze=False)
-    speeds = ds["speed"].values if speeds_kmh is None else speeds_kmh
+    speeds = values(ds, "speed") if speeds_kmh is None else speeds_kmh
     where = f"{aggregate} over {', '.join(f'{v:g}' for v in speeds)} km/h"
     for r, cname in enumerate(cases):
         f = F[r]

@@ -41,6 +41,35 @@ def _save(fig, path: pathlib.Path) -> pathlib.Path:
     return path
 
 
+def _png(fig) -> bytes:
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=100, format="png")
+    pyplot().close(fig)
+    return buf.getvalue()
+
+
+def render_study_figures(study) -> dict[str, bytes]:
+    """The figures that depend on the study alone, as PNG bytes: ``{file name: PNG}``.
+
+    Figure 2 (damper curves) and Figure 3 (road sample and PSD) need no
+    results, so ``ridelab run`` draws them while it simulates.
+
+    Parameters
+    ----------
+    study : ridelab.study.Study
+        The study (its dampers, road and first seed).
+
+    Returns
+    -------
+    dict
+        ``{DAMPER_FILE: bytes, ROAD_FILE: bytes}``, as :func:`write_figures` takes them.
+    """
+    return {DAMPER_FILE: _png(damper_figure(study.dampers)),
+            ROAD_FILE: _png(road_figure(study.road, study.seeds[0]))}
+
+
 def spectral_curves(study, method: str = "time") -> dict | None:
     """Expected metrics in the frequency domain at the study's speeds, per damper.
 
@@ -180,7 +209,7 @@ def road_figure(road, seed: int = 1, speed_kmh: float = 60.0):
         lo, hi = road.spatial_band(v)
         _, dx = fft_length(w.period, 1.0 / (8 * hi))   # FFT grid: 8 points per shortest wave
         x = dx * np.arange(int(road.length / dx))
-        y, _ = w.sample(0.0, dx, x.size)
+        y = w.profile(dx, x.size)
         title = (f"ISO 8608 class {road.road_class}, N = {road.n_waves}, seed {seed}, "
                  f"{lo:g}-{hi:g} cycles/m")
     else:
@@ -232,7 +261,8 @@ TRANSMISSIBILITY_FILE = "fig_transmissibility.png"
 
 
 def write_figures(results, out_dir, transmissibility_kmh: float | None = None,
-                  spectral: dict | None = None) -> list[pathlib.Path]:
+                  spectral: dict | None = None,
+                  rendered: dict | None = None) -> list[pathlib.Path]:
     """Write every figure of a study into ``out_dir``; returns the paths.
 
     Parameters
@@ -246,6 +276,8 @@ def write_figures(results, out_dir, transmissibility_kmh: float | None = None,
         road's band at this speed shaded; spectral runs draw it at 60 km/h by default.
     spectral : dict, optional
         :func:`spectral_curves` of the study, if already computed.
+    rendered : dict, optional
+        :func:`render_study_figures` of the study, if already drawn: written as they are.
     """
     out = pathlib.Path(out_dir)
     paths = []
@@ -265,9 +297,13 @@ def write_figures(results, out_dir, transmissibility_kmh: float | None = None,
         spec = None   # results of other speeds than the study's (e.g. edited study.toml)
     for metric, fname in SWEEP_FILES.items():
         paths.append(_save(sweep_figure(results, metric, spectral=spec), out / fname))
-    paths.append(_save(damper_figure(results.study.dampers), out / DAMPER_FILE))
-    paths.append(_save(road_figure(study.road, study.seeds[0]), out / ROAD_FILE))
+    rendered = rendered if rendered is not None else render_study_figures(study)
+    for fname in (DAMPER_FILE, ROAD_FILE):
+        with atomic_path(out / fname) as tmp:
+            pathlib.Path(tmp).write_bytes(rendered[fname])
+        paths.append(out / fname)
     return paths
 
 
-__all__ = ["sweep_figure", "damper_figure", "road_figure", "write_figures", "MeasuredRoad"]
+__all__ = ["sweep_figure", "damper_figure", "road_figure", "render_study_figures",
+           "write_figures", "MeasuredRoad"]

@@ -186,7 +186,7 @@ class Results:
         return written
 
 
-def write_csv(path, cols: dict) -> None:
+def write_csv(path, cols: dict, missing: str = "nan") -> None:
     """Write columns as CSV: a header row, floats with 9 significant digits.
 
     Parameters
@@ -196,14 +196,20 @@ def write_csv(path, cols: dict) -> None:
     cols : dict
         ``{column name: values}``, all of one length, in column order (float
         arrays are written with 9 significant digits, anything else by ``str``).
+    missing : str, default "nan"
+        What a NaN of a float column is written as (``""``: an empty cell, as
+        pandas writes it).
     """
     import csv
 
+    def real(v):
+        return f"{v:.9g}" if v == v else missing
+
     names = list(cols)
-    fmt = [(lambda v: f"{v:.9g}") if isinstance(cols[n], np.ndarray) and cols[n].dtype.kind == "f"
+    fmt = [real if isinstance(cols[n], np.ndarray) and cols[n].dtype.kind == "f"
            else str for n in names]
     with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
+        w = csv.writer(fh, lineterminator="\n")
         w.writerow(names)
         for i in range(len(cols[names[0]])):
             w.writerow([f(cols[n][i]) for n, f in zip(names, fmt)])

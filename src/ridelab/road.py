@@ -170,6 +170,37 @@ class Waves:
         self.sample_into(x0, dx, 1.0, y, dydx)
         return y, dydx
 
+    def profile(self, dx: float, count: int) -> np.ndarray:
+        """Elevation in m on ``x_J = J dx``, ``J = 0 .. count-1``, by one inverse FFT in NumPy.
+
+        The same sum as :meth:`elevation` (eq. (5)), O(K log K + count), without
+        compiled code or the slope: for figures and checks, where loading the
+        compiled kernel of :meth:`sample_into` would cost more than the profile.
+        Falls back to the direct sum when ``period / dx`` is not a whole number.
+
+        Parameters
+        ----------
+        dx : float
+            Grid spacing, m.
+        count : int
+            Number of samples.
+
+        Returns
+        -------
+        ndarray, shape (count,)
+            Elevation ``y(J dx)``, m.
+        """
+        if not self.fft_ready(dx):
+            return self.elevation(dx * np.arange(count))
+        K = int(round(self.period / dx))
+        m = np.rint((self.n - self.n[0]) * self.period).astype(np.int64)
+        spec = np.zeros(K, dtype=complex)
+        np.add.at(spec, m % K, self.amplitude * np.exp(1j * self.phase))
+        base = scipy.fft.ifft(spec) * K
+        J = np.arange(count)
+        # carrier exp(i 2 pi n_1 x_J), its phase reduced modulo whole cycles first
+        return np.imag(np.exp(2j * np.pi * np.mod(self.n[0] * dx * J, 1.0)) * base[J % K])
+
     def fft_ready(self, dx: float) -> bool:
         """Whether the grid spacing ``dx`` (m) divides the period, so the FFT applies.
 

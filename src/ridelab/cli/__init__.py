@@ -6,6 +6,7 @@ Each sub-command lives in a module of this package; bad input is reported by
 
 from __future__ import annotations
 
+import os
 import sys
 
 import click
@@ -63,5 +64,34 @@ def _register():
 
 _register()
 
+
+def entry():
+    """The ``ridelab`` console script: :func:`main`, then an exit without interpreter teardown.
+
+    Once the command has returned, everything it writes is closed and in place
+    (files are replaced atomically, the figure process has ended): the
+    standard streams are flushed and the process ends with ``os._exit``, which
+    skips the ~0.4 s of freeing NumPy, Numba, xarray and matplotlib modules
+    one by one.  ``main`` itself (what tests and other programs call) exits
+    normally.
+    """
+    code = 0
+    try:
+        main()
+    except SystemExit as e:
+        code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+        if not isinstance(e.code, (int, type(None))):
+            click.echo(str(e.code), err=True)
+    import atexit
+
+    atexit._run_exitfuncs()   # what an interpreter exit runs first (logging, Dask clients)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):   # closed or broken pipe: nothing more to say
+            pass
+    os._exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    entry()

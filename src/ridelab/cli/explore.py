@@ -90,7 +90,7 @@ def pareto_cmd(folder, speeds, objectives, aggregate):
     from .. import pareto
     from ..dataset import read_netcdf
     from ..engine import METRICS
-    from ..results import atomic_path
+    from ..results import atomic_path, write_csv
     from ..study import StudyError, load_study
 
     f = pathlib.Path(folder)
@@ -118,10 +118,11 @@ def pareto_cmd(folder, speeds, objectives, aggregate):
     if ds.sizes["damper"] < 2:
         fail(f"{f}: one damper only, no design to compare")
     try:
-        table = pareto.front_table(ds, **settings)
+        cols = pareto.front_columns(ds, **settings)
     except ValueError as e:
         fail(str(e))
     with atomic_path(f / "pareto.csv") as tmp:
-        table.to_csv(tmp, index=False, float_format="%.9g")
+        write_csv(tmp, cols, missing="")   # as `ridelab run` writes it
     pareto.write_figure(ds, f / "fig_pareto.png", **settings)
-    click.echo(f"{len(table)} non-dominated design(s): {f}/pareto.csv, {f}/fig_pareto.png")
+    n = len(next(iter(cols.values()), []))
+    click.echo(f"{n} non-dominated design(s): {f}/pareto.csv, {f}/fig_pareto.png")

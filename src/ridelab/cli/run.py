@@ -59,9 +59,16 @@ def run_cmd(study, out, method, workers, scheduler, chunk_size, no_figures, quie
     invalid.  Completed chunks are kept in OUT/.ridelab-chunks until the run
     ends: rerunning the same command after an interruption resumes.
     """
+    if scheduler and workers:
+        fail("--workers and --scheduler: give one (the cluster's workers do the work)")
     # Figures are drawn by a second process, started now so that its imports (matplotlib)
-    # overlap the simulation and its drawing overlaps the writing of the result files.
-    painter = None if no_figures else start_painter()
+    # overlap the simulation and its drawing overlaps the writing of the result files;
+    # it has ended when this command returns, whatever the outcome.
+    with contextlib.nullcontext() if no_figures else start_painter() as painter:
+        _run(painter, study, out, method, workers, scheduler, chunk_size, quiet)
+
+
+def _run(painter, study, out, method, workers, scheduler, chunk_size, quiet):
     from .. import engine
     from ..runner import run_study
     from ..study import StudyError, load_study
@@ -77,9 +84,6 @@ def run_cmd(study, out, method, workers, scheduler, chunk_size, no_figures, quie
 
     if painter is not None and not explore.is_large_study(s):
         painter.submit(prepare, s, method or s.method)
-
-    if scheduler and workers:
-        fail("--workers and --scheduler: give one (the cluster's workers do the work)")
     if not quiet:
         click.echo(f"study {s.name!r}: {explore.describe(s)} ({method or s.method} domain)",
                    err=True)
@@ -103,7 +107,6 @@ def run_cmd(study, out, method, workers, scheduler, chunk_size, no_figures, quie
         explore.write_outputs(res, stage, figures=False)
         if drawn is not None:
             drawn()                 # a drawing error ends the run here, nothing written
-            painter.close()
         _maybe_report(res, stage)
     if info.get("store") is not None:
         info["store"].clear()
