@@ -124,3 +124,17 @@ def test_seed_stats_csv_rows_match_the_dataset():
     want = ds.sel(case=r["case"], damper=r["damper"], speed=r["speed_kmh"])
     assert r["dva_mean_m_s2"] == float(want["mean_dva"]) and r["tdl_ci95"] == float(want["ci95_tdl"])
     assert set(df["n_seeds"]) == {3}
+
+
+def test_no_design_with_every_objective_leaves_an_empty_front(tmp_path):
+    # e.g. a spectral run has no peak metrics: pareto.csv then has its header and no row
+    import pandas as pd
+
+    from ridelab.dataset import write_study_outputs
+
+    res = _results(GRID)
+    res.metrics[:, METRICS.index("sdd")] = np.nan   # sdd is one of the default objectives
+    write_study_outputs(res, tmp_path, figures=False)
+    df = pd.read_csv(tmp_path / "pareto.csv")
+    assert len(df) == 0 and {"damper", "dva_m_s2", "tdl", "sdd_m"} <= set(df.columns)
+    assert not read_netcdf(tmp_path / "results.nc")["pareto_front"].values.any()

@@ -203,7 +203,11 @@ def _lookup(src: dict, path: str):
 
 
 def write_netcdf(ds, path) -> pathlib.Path:
-    """Write ``ds`` as netCDF-4 (netCDF4 library), atomically; text as char arrays.
+    """Write ``ds`` as netCDF-4 with xarray (netCDF4 engine), atomically; text as char arrays.
+
+    Any Dataset (a selection, other coordinates); ``ridelab run`` writes its
+    results.nc from :func:`layout` without xarray, and a test checks the two
+    files read back identical.
 
     Parameters
     ----------
@@ -217,16 +221,25 @@ def write_netcdf(ds, path) -> pathlib.Path:
     pathlib.Path
         ``path``.
     """
-    def plain(variables):
-        return {k: (v.dims, v.values, dict(v.attrs)) for k, v in variables.items()}
+    from .results import atomic_path
 
-    return _write(plain(ds.data_vars), plain(ds.coords), dict(ds.attrs), path)
+    path = pathlib.Path(path)
+    enc = {}
+    for name, var in {**ds.data_vars, **ds.coords}.items():
+        if var.dtype == object:
+            enc[name] = {"dtype": "S1"}
+        elif var.dtype.kind == "f":
+            enc[name] = {"zlib": True, "complevel": 4, "_FillValue": np.nan}
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=enc)
+    return path
 
 
 def _write(data: dict, coords: dict, attrs: dict, path) -> pathlib.Path:
-    """results.nc from ``{name: (dims, values, attrs)}`` as xarray's ``to_netcdf`` encodes it:
-    floats zlib level 4 (with shuffle) and ``_FillValue`` NaN; text UTF-8 in char arrays
-    along a dimension ``string<N>`` with ``_Encoding = "utf-8"``; integers as they are."""
+    """results.nc from :func:`layout` (one-dimensional coordinates, one per dimension) as
+    :func:`write_netcdf` encodes it: floats zlib level 4 (with shuffle) and ``_FillValue`` NaN;
+    text UTF-8 in char arrays along a dimension ``string<N>`` with ``_Encoding = "utf-8"``;
+    integers as they are."""
     import netCDF4
 
     from .results import atomic_path

@@ -15,8 +15,21 @@ _PREPARED: dict = {}
 
 
 def warm_up() -> None:
-    """Load matplotlib and its fonts (one small figure): the painter's start-up."""
+    """The painter's start-up: load matplotlib and its fonts (one small figure), and
+    end this process should the command die without ending it (killed, SIGTERM)."""
     import io
+    import os
+    import threading
+    import time
+
+    parent = os.getppid()
+
+    def watch():   # an orphan is re-parented: its parent pid changes
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="ridelab-painter-watch", daemon=True).start()
 
     from .plots import pyplot
 
@@ -63,8 +76,9 @@ class Painter:
         import sys
         import threading
 
-        # fork: no re-import, no teardown at exit (0.4 s each way); only while this
-        # process has no other thread, and on Linux (fork is unsafe on macOS)
+        # fork: no re-import, no teardown at exit (0.4 s each way); only on Linux (fork is
+        # unsafe on macOS) and while this process runs no other Python thread (the native
+        # BLAS threads of NumPy handle fork themselves)
         method = "fork" if sys.platform.startswith("linux") and threading.active_count() == 1 \
             else "spawn"
         try:

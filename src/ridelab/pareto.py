@@ -199,7 +199,7 @@ def front_columns(ds, speeds_kmh=None, objectives=DEFAULT, aggregate: str = "mea
     -------
     dict
         Column name to array (float columns float64), rows in the order of
-        :func:`front_table`; no columns when no design has every objective.
+        :func:`front_table`; the arrays are empty when no design has every objective.
     """
     from .results import COLUMNS
 
@@ -208,27 +208,27 @@ def front_columns(ds, speeds_kmh=None, objectives=DEFAULT, aggregate: str = "mea
     cases = [str(c) for c in values(ds, "case")]
     dampers = [str(d) for d in values(ds, "damper")]
     kinds = values(ds, "damper_type")
+    params = [(p, col) for p, col in PARAM_COLUMNS.items() if f"damper_{p}" in ds]
+    reals = [col for _, col in params] + [COLUMNS[o] for o in objectives]
+    names = (["case"] if len(cases) > 1 else []) + ["damper", "damper_type"] + reals + [
+        "speeds_kmh", "aggregate"]
     rows = []
     for c in range(F.shape[0]):
         mask = non_dominated(F[c])
         for j in np.flatnonzero(mask):
             row = {"case": cases[c], "damper": dampers[j], "damper_type": str(kinds[j])}
-            for p, col in PARAM_COLUMNS.items():
-                if f"damper_{p}" in ds:
-                    v = values(ds, f"damper_{p}")
-                    row[col] = float(v[c, j] if v.ndim == 2 else v[j])
+            for p, col in params:
+                v = values(ds, f"damper_{p}")
+                row[col] = float(v[c, j] if v.ndim == 2 else v[j])
             for k, o in enumerate(objectives):
-                row[COLUMNS[o]] = F[c, j, k]
+                row[COLUMNS[o]] = float(F[c, j, k])
             row["speeds_kmh"] = " ".join(f"{v:g}" for v in speeds)
             row["aggregate"] = aggregate
             rows.append(row)
-    if not rows:
-        return {}
     first = COLUMNS[objectives[0]]
     rows.sort(key=lambda r: (r["case"], r[first]))   # stable: ties keep the damper order
-    cols = {k: [r[k] for r in rows] for k in rows[0] if k != "case" or len(cases) > 1}
-    return {k: np.array(v, dtype=float) if isinstance(v[0], float) else np.array(v, dtype=object)
-            for k, v in cols.items()}
+    return {k: np.array([r[k] for r in rows], dtype=float if k in reals else object)
+            for k in names}
 
 
 def write_figure(ds, path, speeds_kmh=None, objectives=DEFAULT, aggregate: str = "mean",

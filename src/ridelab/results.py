@@ -211,7 +211,7 @@ def write_csv(path, cols: dict, missing: str = "nan") -> None:
     with open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(names)
-        for i in range(len(cols[names[0]])):
+        for i in range(len(cols[names[0]]) if names else 0):
             w.writerow([f(cols[n][i]) for n, f in zip(names, fmt)])
 
 

@@ -87,7 +87,8 @@ def entry():
     atexit._run_exitfuncs()   # what an interpreter exit runs first (logging, Dask clients)
     for stream in (sys.stdout, sys.stderr):
         try:
-            stream.flush()
+            if stream is not None:      # None: started with that descriptor closed
+                stream.flush()
         except (OSError, ValueError):   # closed or broken pipe: nothing more to say
             pass
     os._exit(code)
