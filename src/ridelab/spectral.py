@@ -77,7 +77,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-from scipy import optimize, special
+from scipy import special
 
 from . import iso2631
 from .damper import PiecewiseLinearDamper
@@ -611,6 +611,8 @@ def linearise(vehicle: Vehicle, damper: PiecewiseLinearDamper, excitation: Excit
             converged = True
             break
     if not converged:
+        from scipy import optimize   # only here: scipy.optimize costs 0.1 s to import
+
         lo, hi = damper.min_slope, damper.max_slope
         c, info = optimize.brentq(g, lo, hi, xtol=1e-12 * hi, rtol=4 * np.finfo(float).eps,
                                   full_output=True)
