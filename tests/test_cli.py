@@ -141,6 +141,28 @@ def test_bad_command_line_values_are_one_line(tmp_path):
     assert r.exit_code == 2 and "--method" in r.output
 
 
+@pytest.mark.parametrize("where,needle", [
+    ("empty", "--out '': must name a folder"),
+    ("study", "would replace the study file"),
+    ("under-a-file", "cannot write in"),
+])
+def test_output_folders_that_cannot_be_used_are_refused_before_simulating(tmp_path, where,
+                                                                          needle):
+    study = tmp_path / "study.toml"
+    study.write_text(SEED)
+    (tmp_path / "a-file").write_text("x")
+    out = {"empty": "", "study": str(tmp_path),
+           "under-a-file": str(tmp_path / "a-file" / "o")}[where]
+    before = sorted(tmp_path.iterdir())
+    r = CliRunner().invoke(main, ["run", str(study), "--out", out, "-q"])
+    lines = [ln for ln in r.output.splitlines() if ln.strip()]
+    assert r.exit_code == 2 and len(lines) == 1 and needle in lines[0], r.output
+    assert sorted(tmp_path.iterdir()) == before and study.read_text() == SEED
+    # a name longer than any file system allows (NAME_MAX 255) cannot be written, even by root
+    r = CliRunner().invoke(main, ["init", str(tmp_path / ("s" * 300 + ".toml"))])
+    assert r.exit_code == 2 and "cannot write" in r.output and "Traceback" not in r.output, r.output
+
+
 def test_measured_damper_curve_runs(tmp_path):
     v = np.linspace(-1, 1, 21)
     f = np.where(v < 0, 3000 * v, 7000 * v)
@@ -247,6 +269,14 @@ def test_measured_road_profile_runs_through_the_cli(tmp_path):
     assert r.exit_code == 0, r.output
     df = pd.read_csv(tmp_path / "o" / "results.csv")
     assert len(df) == 6 and np.all(df["dva_m_s2"] > 0)
+
+
+def test_spectral_override_on_a_measured_road_is_one_line(tmp_path):
+    study = _profile_study(tmp_path, 200.0)
+    r = CliRunner().invoke(main, ["run", str(study), "--method", "spectral",
+                                  "--out", str(tmp_path / "o"), "-q"])
+    assert r.exit_code == 2 and "needs a random road" in r.output, r.output
+    assert "Traceback" not in r.output and not (tmp_path / "o").exists()
 
 
 def test_measured_road_shorter_than_the_run_in_is_one_line(tmp_path):

@@ -123,7 +123,8 @@ def _bad_files(tmp_path):
     tj = t.copy()
     tj[10] += 0.5 / FS
     jitter = _write(tmp_path / "jitter.csv", ["t", "z"], [tj, z])
-    return ok, bad, nan, empty, short, jitter
+    dup = _write(tmp_path / "dup.csv", ["t", "z", "z"], [t, z, 2 * z])
+    return ok, bad, nan, empty, short, jitter, dup
 
 
 @pytest.mark.parametrize("case,args,needle", [
@@ -141,9 +142,10 @@ def _bad_files(tmp_path):
     ("ok", ["--fs", 500, "--multipliers", "sleep"], "--multipliers 'sleep'"),
     ("jitter", [], "not uniformly sampled"),
     ("missing", ["--fs", 500], "file not found"),
+    ("dup", [], "column 'z' appears twice in the header"),
 ])
 def test_bad_input_one_line_exit_2(tmp_path, case, args, needle):
-    files = dict(zip(["ok", "bad", "nan", "empty", "short", "jitter"], _bad_files(tmp_path)))
+    files = dict(zip(["ok", "bad", "nan", "empty", "short", "jitter", "dup"], _bad_files(tmp_path)))
     path = files.get(case, tmp_path / "missing.csv")
     r = _run(path, *args)
     assert r.exit_code == 2, r.output

@@ -36,8 +36,8 @@ def read_table(path) -> tuple[list[str], np.ndarray]:
     Raises
     ------
     ValueError
-        If the file is missing, empty, ragged or has a non-numeric or
-        non-finite cell.
+        If the file is missing, empty, ragged, names a column twice or has a
+        non-numeric or non-finite cell.
     """
     path = pathlib.Path(path)
     text = read_text(path)
@@ -60,6 +60,12 @@ def read_table(path) -> tuple[list[str], np.ndarray]:
     else:
         names = head
         body = lines[1:]
+        seen = set()
+        for n in names:
+            if n in seen:
+                raise ValueError(f"{path}, line {lines[0][0]}: column {n!r} appears twice in the "
+                                 "header (each column needs its own name)")
+            seen.add(n)
     if not body:
         raise ValueError(f"{path}: header but no data rows")
     rows = []

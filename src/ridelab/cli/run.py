@@ -27,12 +27,15 @@ def init_cmd(file, force):
     from ..study import seed_study_text
 
     p = pathlib.Path(file)
-    if p.exists() and not force:
-        fail(f"{p}: already exists (use --force to overwrite)")
-    if not p.parent.is_dir():
-        fail(f"{p}: folder {p.parent} does not exist")
-    with atomic_path(p) as tmp:
-        pathlib.Path(tmp).write_text(seed_study_text(), encoding="utf-8")
+    try:
+        if p.exists() and not force:
+            fail(f"{p}: already exists (use --force to overwrite)")
+        if not p.parent.is_dir():
+            fail(f"{p}: folder {p.parent} does not exist")
+        with atomic_path(p) as tmp:
+            pathlib.Path(tmp).write_text(seed_study_text(), encoding="utf-8")
+    except OSError as e:
+        fail(f"{p}: cannot write: {e.strerror or e}")
     click.echo(f"wrote {p}: edit it, then run `ridelab run {p}`")
 
 
@@ -77,9 +80,11 @@ def _run(painter, study, out, method, workers, scheduler, chunk_size, quiet):
         s = load_study(study)
     except StudyError as e:
         fail(str(e))
-    out_p = pathlib.Path(out)
-    if out_p.exists() and not out_p.is_dir():
-        fail(f"--out {out_p}: exists and is not a folder")
+    from ..road import MeasuredRoad
+
+    if method == "spectral" and isinstance(s.road, MeasuredRoad):   # as for run.method
+        fail("--method spectral: needs a random road (road.class), not road.profile")
+    out_p = _check_out(out, study)
     from . import explore
 
     if painter is not None and not explore.is_large_study(s):
@@ -137,6 +142,26 @@ def plot_cmd(folder, trans_kmh):
     paths = [] if explore.is_large(res) else write_figures(res, folder, trans_kmh)
     paths += write_pareto_figure(res, folder)
     click.echo(f"redrew {len(paths)} figures in {folder}/")
+
+
+def _check_out(out: str, study) -> pathlib.Path:
+    """The output folder, refused before simulating if it cannot be written or if its files
+    would replace the study file being run."""
+    if not out.strip():
+        fail("--out '': must name a folder")
+    p = pathlib.Path(out)
+    if p.exists() and not p.is_dir():
+        fail(f"--out {p}: exists and is not a folder")
+    if study is not None and (p / "study.toml").resolve() == pathlib.Path(study).resolve():
+        fail(f"--out {p}: would replace the study file {study} with the resolved study "
+             "(choose another folder)")
+    where = p if p.is_dir() else p.resolve().parent
+    try:
+        where.mkdir(parents=True, exist_ok=True)
+        os.rmdir(tempfile.mkdtemp(prefix=".ridelab-probe.", dir=where))   # can it hold files?
+    except OSError as e:
+        fail(f"--out {p}: cannot write in {where}: {e.strerror or e}")
+    return p
 
 
 def _maybe_report(res, folder) -> None:
