@@ -93,6 +93,7 @@ BAD = {
     "gamma": (r"^gamma_c = .*$", "gamma_c = -0.5", "gamma_c"),
     "class": (r'^class = "C".*$', 'class = "Q"', "road.class"),
     "n_waves": (r"^n_waves = .*$", "n_waves = 0", "road.n_waves"),
+    "n_waves-huge": (r"^n_waves = .*$", "n_waves = 100000000", "from 1 to 65536"),
     "band": (r"^band = .*$", "band = [50.0, 0.5]", "road.band"),
     "unknown-key": (r"^waviness = .*$", "waviness = 2.0\nwavyness = 3.0", "wavyness"),
     "malformed-toml": (r"^n_waves = .*$", "n_waves = = 512", "malformed TOML"),
@@ -297,3 +298,43 @@ def test_spectral_run_writes_one_row_per_damper_and_speed(tmp_path):
     df = pd.read_csv(tmp_path / "o" / "results.csv")
     assert len(df) == 2 * 24 and set(df["seed"]) == {1}
     assert not (tmp_path / "o" / "seed_stats.csv").exists()
+
+
+def test_wheel_lift_off_is_warned_in_the_terminal_and_the_report(tmp_path):
+    # on a class F road the dynamic tyre load exceeds the static load (tdl_peak 2-4 here):
+    # the results of a linear tyre are no longer valid, and the user is told so
+    from conftest import SHORT
+
+    study = tmp_path / "f.toml"
+    study.write_text(SHORT.replace('class = "C"', 'class = "F"').replace("seeds = [1, 2, 3]",
+                                                                        "seeds = [1]"))
+    r = CliRunner().invoke(main, ["run", str(study), "--out", str(tmp_path / "o"), "-q",
+                                  "--no-figures"])
+    assert r.exit_code == 0, r.output
+    df = pd.read_csv(tmp_path / "o" / "results.csv")
+    assert (df["tdl_peak"] >= 1).any()
+    warn = [ln for ln in r.stderr.splitlines() if ln.startswith("ridelab: warning:")]
+    assert len(warn) == 1 and "wheel may leave the road" in warn[0]
+    assert "wheel may leave the road" in (tmp_path / "o" / "report.html").read_text()
+    # the seed study (class C) stays clear of it: no warning
+    res = ridelab.run_study(ridelab.load_study(None))
+    assert res.tyre_lift_off() == {} and res.lift_off_warning() == ""
+
+
+def test_rerun_into_a_folder_removes_what_the_earlier_run_left(tmp_path):
+    from conftest import SHORT
+
+    out = tmp_path / "o"
+    three, one = tmp_path / "three.toml", tmp_path / "one.toml"
+    three.write_text(SHORT)
+    one.write_text(SHORT.replace("seeds = [1, 2, 3]", "seeds = [1]"))
+    args = ["--out", str(out), "-q", "--no-figures"]
+    assert CliRunner().invoke(main, ["run", str(three), *args]).exit_code == 0
+    assert (out / "seed_stats.csv").is_file()
+    (out / "fig5_dva.png").write_bytes(b"an old figure")
+    (out / "notes.txt").write_text("mine")
+    assert CliRunner().invoke(main, ["run", str(one), *args]).exit_code == 0
+    # one seed: no seed_stats.csv; --no-figures: no figures; the user's own file stays
+    assert not (out / "seed_stats.csv").exists() and not (out / "fig5_dva.png").exists()
+    assert (out / "notes.txt").read_text() == "mine"
+    assert len(pd.read_csv(out / "results.csv")) == 4

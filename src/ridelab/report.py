@@ -552,6 +552,9 @@ class _Report:
             out.append("<b>Caveat</b>: the values of " + ", ".join(_e(d) for d in approx)
                        + " come from the linearised frequency-domain method and are approximate; "
                        "run with method = \"time\" for the nonlinear result.")
+        lift = self.r.lift_off_warning()
+        if lift:
+            out.append(f"<b>Caveat</b>: {_e(lift[0].upper() + lift[1:])}.")
         if len(self.seeds) == 1:
             out.append(f"<b>Caveat</b>: one road realisation (seed {self.seeds[0]}); small "
                        "differences between dampers may lie within the scatter between road "

@@ -93,6 +93,37 @@ class Results:
             out[i] = np.mean(self.metrics[rows, k])
         return out
 
+    def tyre_lift_off(self) -> dict[str, np.ndarray]:
+        """Speeds (km/h) at which the dynamic tyre load reached the static load, per damper.
+
+        Where ``tdl_peak >= 1`` in some seed, the dynamic tyre force reached the
+        static wheel load: in the unloading direction the wheel leaves the road,
+        where the model's linear tyre spring (which can pull) no longer holds
+        and the results are not valid.  Spectral runs have no peaks: nothing is
+        reported for them.
+
+        Returns
+        -------
+        dict
+            ``{damper: ndarray of speeds in km/h}``, only the dampers concerned.
+        """
+        k = METRICS.index("tdl_peak")
+        out: dict = {}
+        for c, row in zip(self.cases, self.metrics):
+            if row[k] >= 1.0:   # NaN (spectral) compares False
+                out.setdefault(c["damper"], set()).add(float(c["speed_kmh"]))
+        return {d: np.array(sorted(v)) for d, v in out.items()}
+
+    def lift_off_warning(self) -> str:
+        """One line naming where :meth:`tyre_lift_off` found the wheel reaching lift-off, or ``""``."""
+        lift = self.tyre_lift_off()
+        if not lift:
+            return ""
+        where = "; ".join(f"{d} at {', '.join(f'{v:g}' for v in sp[:6])}"
+                          f"{' ...' if sp.size > 6 else ''} km/h" for d, sp in lift.items())
+        return ("the dynamic tyre load reached the static load (peak TDL >= 1), so the wheel may "
+                f"leave the road, where the linear tyre model does not hold: {where}")
+
     @property
     def dampers(self) -> list[str]:
         """Damper names in study order."""

@@ -38,6 +38,10 @@ _DAMPER = {
     "two-stage": {"name", "type", "c_s0", "beta", "alpha_c", "alpha_r", "gamma_c", "gamma_r"},
     "table": {"name", "type", "file"},
 }
+#: Largest ``road.n_waves``: the road repeats every ``1/dn = N / (band width)`` m and its FFT grid
+#: holds one period, so memory grows with N (at the seed's band and 120 km/h, N = 65536 means
+#: an FFT of about 2.6 M points, 40 MB per array; ten times more would need gigabytes).
+MAX_WAVES = 65536
 _ROAD = {"class", "gd_n0_m3", "n0_cycles_m", "waviness", "band", "band_kind", "n_waves",
          "length_m", "spacing", "profile"}
 _SPEEDS = {"start_kmh", "stop_kmh", "step_kmh", "list_kmh"}
@@ -418,8 +422,9 @@ def _road(t: dict, base_dir) -> RoadSpec | MeasuredRoad:
     if not (0 < band[0] < band[1] and math.isfinite(band[1])):
         raise StudyError(f"road.band = {band!r}: must satisfy 0 < lower < upper")
     n_waves = t.get("n_waves", 512)
-    if isinstance(n_waves, bool) or not isinstance(n_waves, int) or n_waves < 1:
-        raise StudyError(f"road.n_waves = {n_waves!r}: must be an integer >= 1")
+    if isinstance(n_waves, bool) or not isinstance(n_waves, int) or not 1 <= n_waves <= MAX_WAVES:
+        raise StudyError(f"road.n_waves = {n_waves!r}: must be an integer from 1 to {MAX_WAVES} "
+                         "(one road period, and its FFT, grows with it)")
     kind = t.get("band_kind", "spatial")
     if kind not in ("spatial", "temporal"):
         raise StudyError(f"road.band_kind = {kind!r}: must be 'spatial' or 'temporal'")

@@ -33,5 +33,8 @@ def modes_cmd(study):
                    f"sprung {ke[1]:.0f}%, driver {ke[2]:.0f}%")
     for d in s.dampers:
         fd, z = s.vehicle.damped_modes(d.c_equivalent)
-        parts = ", ".join(f"{a:.3f} Hz (zeta {b:.3f})" for a, b in zip(fd, z))
+        # f_n = |lambda| / 2 pi (as MATLAB's damp reports it) and the frequency of the
+        # decaying oscillation f_d = f_n sqrt(1 - zeta^2) (none for an overdamped mode)
+        parts = ", ".join(f"f_n {a:.3f} Hz (zeta {b:.3f}, "
+                          f"f_d {a * max(0.0, 1 - b * b) ** 0.5:.3f} Hz)" for a, b in zip(fd, z))
         click.echo(f"damped, {d.name} (c_s0 = {d.c_equivalent:g} N*s/m): {parts}")

@@ -59,7 +59,9 @@ def run_cmd(study, out, method, workers, scheduler, chunk_size, no_figures, quie
     OUT receives results.csv, results.mat, results.nc, study.toml (the
     resolved study) and the figures (with several damper designs also
     pareto.csv and fig_pareto.png).  Nothing is written when the study is
-    invalid.  Completed chunks are kept in OUT/.ridelab-chunks until the run
+    invalid.  Into an existing OUT, the files an earlier run left there and
+    this one does not write (figures, seed_stats.csv ...) are removed; other
+    files stay.  Completed chunks are kept in OUT/.ridelab-chunks until the run
     ends: rerunning the same command after an interruption resumes.
     """
     if scheduler and workers:
@@ -106,7 +108,7 @@ def _run(painter, study, out, method, workers, scheduler, chunk_size, quiet):
         fail(f"--scheduler {scheduler}: {e}".splitlines()[0])
     elapsed = time.perf_counter() - t0
     big = explore.is_large(res)
-    with staged(out_p) as stage:
+    with staged(out_p, run_files()) as stage:
         drawn = painter.submit(paint, res, stage, big) if painter is not None else None
         res.write(stage)
         explore.write_outputs(res, stage, figures=False)
@@ -115,6 +117,9 @@ def _run(painter, study, out, method, workers, scheduler, chunk_size, quiet):
         _maybe_report(res, stage)
     if info.get("store") is not None:
         info["store"].clear()
+    warning = res.lift_off_warning()
+    if warning:
+        click.echo(f"ridelab: warning: {warning}", err=True)
     if not quiet:
         click.echo(explore.brief(res) if big else res.summary())
         click.echo(f"{len(res.cases)} simulations in {elapsed:.2f} s"
@@ -173,13 +178,24 @@ def _maybe_report(res, folder) -> None:
     write_report(res, folder)
 
 
+def run_files() -> set[str]:
+    """Names of every file ``ridelab run`` (and ``ridelab plot``) may write into a run folder."""
+    from .. import plots
+
+    return {"results.csv", "results.mat", "results.nc", "study.toml", "report.html",
+            "seed_stats.csv", "pareto.csv", "fig_pareto.png", plots.DAMPER_FILE, plots.ROAD_FILE,
+            plots.TRANSMISSIBILITY_FILE, *plots.SWEEP_FILES.values()}
+
+
 @contextlib.contextmanager
-def staged(out: pathlib.Path):
+def staged(out: pathlib.Path, owned: set[str] = frozenset()):
     """Yield a staging folder; on success move its files into ``out`` atomically.
 
     A new ``out`` appears in one rename with all its files; into an existing
-    ``out`` each file is moved with an atomic replace.  On failure nothing of
-    the run is left behind.
+    ``out`` each file is moved with an atomic replace, then the files named in
+    ``owned`` that this run did not write (left by an earlier run, e.g. its
+    seed_stats.csv) are removed, so that the folder describes one run.  Other
+    files are left alone.  On failure nothing of the run is left behind.
     """
     parent = out.resolve().parent
     parent.mkdir(parents=True, exist_ok=True)
@@ -190,8 +206,12 @@ def staged(out: pathlib.Path):
         if not out.exists():
             os.replace(stage, out)
             return
+        written = set()
         for f in stage.iterdir():
             os.replace(f, out / f.name)
+            written.add(f.name)
+        for name in set(owned) - written:
+            (out / name).unlink(missing_ok=True)
     finally:
         if stage.exists():
             shutil.rmtree(stage, ignore_errors=True)
