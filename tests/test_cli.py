@@ -94,6 +94,7 @@ BAD = {
     "class": (r'^class = "C".*$', 'class = "Q"', "road.class"),
     "n_waves": (r"^n_waves = .*$", "n_waves = 0", "road.n_waves"),
     "n_waves-huge": (r"^n_waves = .*$", "n_waves = 100000000", "from 1 to 65536"),
+    "length-short": (r"^length_m = .*$", "length_m = 0.01", "longest wavelength of the road band, 2 m"),
     "band": (r"^band = .*$", "band = [50.0, 0.5]", "road.band"),
     "unknown-key": (r"^waviness = .*$", "waviness = 2.0\nwavyness = 3.0", "wavyness"),
     "malformed-toml": (r"^n_waves = .*$", "n_waves = = 512", "malformed TOML"),

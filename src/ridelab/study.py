@@ -199,6 +199,13 @@ def parse_study(data: dict, base_dir: pathlib.Path | None) -> Study:
     dampers = _dampers(data.get("damper"), base_dir)
     road = _road(_table(data, "road"), base_dir)
     speeds = _speeds(_table(data, "speeds"))
+    if isinstance(road, RoadSpec):
+        # the record must hold the longest wave of eq. (5) once, at every speed
+        longest = max(1.0 / road.spatial_band(float(v))[0] for v in speeds)
+        if road.length < longest * (1 - 1e-12):
+            raise StudyError(f"road.length_m = {road.length:g}: must be at least the longest "
+                             f"wavelength of the road band, {longest:.4g} m (1 / its lowest "
+                             "spatial frequency), so that the record holds every wave")
     run = _table(data, "run")
     _keys(run, _RUN, "run")
     seeds = run.get("seeds", [1])
