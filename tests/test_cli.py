@@ -339,3 +339,15 @@ def test_rerun_into_a_folder_removes_what_the_earlier_run_left(tmp_path):
     assert not (out / "seed_stats.csv").exists() and not (out / "fig5_dva.png").exists()
     assert (out / "notes.txt").read_text() == "mine"
     assert len(pd.read_csv(out / "results.csv")) == 4
+
+
+def test_study_replace_checks_speeds_in_m_per_s():
+    from ridelab.study import StudyError
+
+    s = ridelab.load_study(None)
+    t = s.replace(speeds=[30 / 3.6, 50 / 3.6])    # a list is taken, as m/s
+    assert isinstance(t.speeds, np.ndarray)
+    assert sorted({c.tags["speed_kmh"] for c in t.cases()}) == [30.0, 50.0]
+    for bad in ([0.0], [-5.0], [], [10.0, 10.0], [float("nan")]):
+        with pytest.raises(StudyError, match="must be distinct speeds > 0, in m/s"):
+            s.replace(speeds=bad)

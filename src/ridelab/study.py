@@ -123,9 +123,33 @@ class Study:
         ]
 
     def replace(self, **changes) -> "Study":
-        """A copy with some attributes changed, its ``source`` record resolved anew."""
+        """A copy with some attributes changed, its ``source`` record resolved anew.
+
+        Parameters
+        ----------
+        **changes
+            New values of the fields above, in their units: ``speeds`` in m/s
+            (``np.array([30, 50]) / 3.6`` for 30 and 50 km/h), checked as the
+            study file's speeds are; the other values are taken as given.
+
+        Returns
+        -------
+        Study
+
+        Raises
+        ------
+        StudyError
+            ``speeds`` empty, not positive and finite, or repeated.
+        """
         import dataclasses
 
+        if "speeds" in changes:
+            given = changes["speeds"]
+            v = np.asarray(given, dtype=float).ravel()
+            if v.size == 0 or not np.all(np.isfinite(v) & (v > 0)) or np.unique(v).size != v.size:
+                raise StudyError(f"speeds = {given!r}: must be distinct speeds > 0, in m/s "
+                                 "(km/h / 3.6)")
+            changes["speeds"] = v
         new = dataclasses.replace(self, **changes)
         if "source" in changes:
             return new
