@@ -71,6 +71,10 @@ def test_three_axes_give_vector_sum(tmp_path):
     h = json.loads(_run(tmp_path / "xyz.csv", "--json", "--multipliers", "health").stdout)
     assert h["a_v"] == pytest.approx(math.sqrt(1.96 * (aw["x"] ** 2 + aw["y"] ** 2) + aw["z"] ** 2),
                                      rel=1e-12)
+    # the axis is read from names as a logger writes them too
+    r = _run(_write(tmp_path / "seat.csv", ["time_s", "seat_x", "acc-y", "floor z"], [t, x, y, z]),
+             "--json")
+    assert json.loads(r.stdout)["weighting"] == {"seat_x": "Wd", "acc-y": "Wd", "floor z": "Wk"}
 
 
 def test_text_output_has_units_and_comfort(tmp_path):
@@ -124,7 +128,8 @@ def _bad_files(tmp_path):
     tj[10] += 0.5 / FS
     jitter = _write(tmp_path / "jitter.csv", ["t", "z"], [tj, z])
     dup = _write(tmp_path / "dup.csv", ["t", "z", "z"], [t, z, 2 * z])
-    return ok, bad, nan, empty, short, jitter, dup
+    typo = _write(tmp_path / "typo.csv", ["tiem_s", "z"], [t, z])   # a misspelt time column
+    return ok, bad, nan, empty, short, jitter, dup, typo
 
 
 @pytest.mark.parametrize("case,args,needle", [
@@ -143,9 +148,10 @@ def _bad_files(tmp_path):
     ("jitter", [], "not uniformly sampled"),
     ("missing", ["--fs", 500], "file not found"),
     ("dup", [], "column 'z' appears twice in the header"),
+    ("typo", ["--fs", 500], "column 'tiem_s': rises in equal steps like a time column"),
 ])
 def test_bad_input_one_line_exit_2(tmp_path, case, args, needle):
-    files = dict(zip(["ok", "bad", "nan", "empty", "short", "jitter", "dup"], _bad_files(tmp_path)))
+    files = dict(zip(["ok", "bad", "nan", "empty", "short", "jitter", "dup", "typo"], _bad_files(tmp_path)))
     path = files.get(case, tmp_path / "missing.csv")
     r = _run(path, *args)
     assert r.exit_code == 2, r.output

@@ -34,7 +34,15 @@ import numpy as np
 from . import fail, main
 from .. import iso2631, tables
 
-_AXIS = re.compile(r"(?:a|acc|accel|acceleration)?[_\- ]?([xyz])(?:[_\- ].*)?")
+#: The axis in a column name: x, ax, acc_x, accel-y, seat_y, floor z_raw ... (ISO 2631-1 axes)
+_AXIS = re.compile(r"(?:(?:a|acc|accel|acceleration)[_\- ]?|.*[_\- ])?([xyz])(?:[_\- ].*)?")
+
+
+def _is_ramp(x) -> bool:
+    """Whether ``x`` rises in equal steps (to 0.1 % of the step, for rounded CSV values): a
+    time axis, not a measured acceleration."""
+    d = np.diff(x)
+    return d.size >= 2 and bool(np.all(d > 0)) and float(np.ptp(d)) <= 1e-3 * float(np.mean(d))
 
 
 def _is_time(name: str) -> bool:
@@ -86,10 +94,12 @@ def _clean(x):
 @main.command("weigh")
 @click.argument("file", type=str)
 @click.option("--fs", "fs_text", metavar="HZ", default=None,
-              help="Sampling rate, Hz (or give a time column 't'/'time', in s).")
+              help="Sampling rate, Hz (or give a time column, in s, named 't', 't_s' or "
+                   "starting with 'time').")
 @click.option("--weighting", "weighting", metavar="W", default=None,
               help="Wk, Wd, Wf, Wc, We, Wj or Wb; or a comma list, one per column "
-                   "[default: Wd for x/y columns, Wk otherwise].")
+                   "[default: Wd for columns named for the x or y axis (x, acc_x, seat_y ...), "
+                   "Wk otherwise].")
 @click.option("--column", "columns", metavar="NAME", multiple=True,
               help="Column to evaluate (repeatable) [default: all but the time column].")
 @click.option("--multipliers", default="comfort", metavar="comfort|health", show_default=True,
@@ -122,6 +132,10 @@ def weigh(file, fs_text, weighting, columns, multipliers, as_json, plot_path):
         cols = [n for n in names if n not in time_cols]
         if not cols:
             fail(f"{file}: no acceleration column (only the time column {time_cols[0]!r})")
+        for c in cols:   # a time column under another name would be weighted as acceleration
+            if _is_ramp(data[:, names.index(c)]):
+                fail(f"{file}, column {c!r}: rises in equal steps like a time column; name it "
+                     "'t' or 'time' (s), or choose the acceleration columns with --column")
     if time_cols:
         fs_t = _fs_from_time(file, time_cols[0], data[:, names.index(time_cols[0])])
         if fs is not None and abs(fs_t / fs - 1) > 0.01:
