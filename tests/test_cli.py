@@ -351,3 +351,38 @@ def test_study_replace_checks_speeds_in_m_per_s():
     for bad in ([0.0], [-5.0], [], [10.0, 10.0], [float("nan")]):
         with pytest.raises(StudyError, match="must be distinct speeds > 0, in m/s"):
             s.replace(speeds=bad)
+
+
+def test_run_folder_carries_its_input_csvs_and_reproduces_elsewhere(tmp_path):
+    # a measured damper curve in a sub-folder and a measured road: both are copied into
+    # OUT/inputs, study.toml names the copies, and the folder moved elsewhere reruns the same
+    import shutil
+
+    (tmp_path / "data").mkdir()
+    v = np.linspace(-1, 1, 21)
+    (tmp_path / "data" / "curve.csv").write_text("velocity_m_s,force_n\n" + "\n".join(
+        f"{a:.6f},{b:.6f}" for a, b in zip(v, np.where(v < 0, 3000 * v, 7000 * v))))
+    study = _profile_study(tmp_path, 200.0)
+    study.write_text(study.read_text().replace(
+        'name = "linear"\ntype = "linear"\nc_s0 = 10000.0     # N*s/m',
+        'name = "measured"\ntype = "table"\nfile = "data/curve.csv"'))
+    out = tmp_path / "o"
+    args = ["-q", "--no-figures"]
+    assert CliRunner().invoke(main, ["run", str(study), "--out", str(out), *args]).exit_code == 0
+    assert sorted(p.name for p in (out / "inputs").iterdir()) == ["curve.csv", "road.csv"]
+    assert (out / "inputs" / "curve.csv").read_bytes() == (tmp_path / "data" / "curve.csv").read_bytes()
+    text = (out / "study.toml").read_text()
+    assert 'file = "inputs/curve.csv"' in text and 'profile = "inputs/road.csv"' in text
+    moved = tmp_path / "elsewhere" / "o"
+    shutil.move(str(out), str(moved))
+    shutil.rmtree(tmp_path / "data")
+    (tmp_path / "road.csv").unlink()
+    r = CliRunner().invoke(main, ["run", str(moved / "study.toml"), "--out", str(tmp_path / "o2"),
+                                  *args])
+    assert r.exit_code == 0, r.output
+    a, b = pd.read_csv(moved / "results.csv"), pd.read_csv(tmp_path / "o2" / "results.csv")
+    pd.testing.assert_frame_equal(a, b)
+    # a run's own study.toml may be rerun into its folder (it is not a user's file)
+    r = CliRunner().invoke(main, ["run", str(moved / "study.toml"), "--out", str(moved), *args])
+    assert r.exit_code == 0, r.output
+    assert sorted(p.name for p in (moved / "inputs").iterdir()) == ["curve.csv", "road.csv"]

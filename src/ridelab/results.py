@@ -10,6 +10,7 @@ import contextlib
 import math
 import os
 import pathlib
+import shutil
 import tempfile
 from dataclasses import dataclass
 
@@ -189,7 +190,9 @@ class Results:
 
     # ------------------------------------------------------------------ files
     def write(self, out_dir) -> list[pathlib.Path]:
-        """Write results.csv, results.mat and study.toml into ``out_dir`` (created if needed).
+        """Write results.csv, results.mat and study.toml into ``out_dir`` (created if needed),
+        with copies of the study's input CSVs in ``out_dir/inputs`` (see :func:`with_inputs`):
+        the study.toml written refers to them, so the folder reproduces anywhere.
 
         Parameters
         ----------
@@ -211,10 +214,82 @@ class Results:
         with atomic_path(out / "results.mat") as tmp:
             write_mat(tmp, cols)
         written.append(out / "results.mat")
+        source, inputs = with_inputs(self.study.source, self.study.base_dir)
+        for src, name in inputs:   # the CSVs the study reads travel with the folder
+            (out / INPUTS).mkdir(exist_ok=True)
+            with atomic_path(out / INPUTS / name) as tmp:
+                shutil.copyfile(src, tmp)
+            written.append(out / INPUTS / name)
         with atomic_path(out / "study.toml") as tmp:
-            write_study_toml(tmp, self.study.source)
+            write_study_toml(tmp, source)
         written.append(out / "study.toml")
         return written
+
+
+#: First line of a run's study.toml.
+STUDY_HEADER = b"# ridelab: the resolved study of this run (every default written out)\n"
+#: Sub-folder of a run folder holding copies of the CSV files its study reads.
+INPUTS = "inputs"
+
+
+def with_inputs(source: dict, base_dir) -> tuple[dict, list]:
+    """The study record with every input file (damper curve, road profile) renamed into
+    :data:`INPUTS`, and the copies to make.
+
+    Input files are the values of ``file`` and ``profile`` keys, and of dotted grid or
+    case keys ending in ``.file`` or ``.profile`` (a string or a list of strings);
+    relative paths are taken from ``base_dir`` (the study file's folder).  Each
+    file gets one copy, named after it (a number added where two names clash).
+
+    Parameters
+    ----------
+    source : dict
+        The resolved study record (:func:`ridelab.study.resolved`, plus grid tables).
+    base_dir : path-like or None
+        Folder relative paths are relative to.
+
+    Returns
+    -------
+    source : dict
+        A copy with the paths replaced by ``inputs/<name>``.
+    inputs : list of (pathlib.Path, str)
+        Each source file and the name of its copy.
+    """
+    copies: dict = {}
+
+    def rename(path):
+        p = pathlib.Path(path)
+        if not p.is_absolute() and base_dir is not None:
+            p = pathlib.Path(base_dir) / p
+        p = p.resolve()
+        if not p.is_file():
+            return path
+        if p not in copies:
+            name, k = p.name, 1
+            while name in copies.values():
+                k += 1
+                name = f"{p.stem}-{k}{p.suffix}"
+            copies[p] = name
+        return f"{INPUTS}/{copies[p]}"
+
+    def walk(obj):
+        if isinstance(obj, dict):
+            out = {}
+            for k, v in obj.items():
+                tail = str(k).rsplit(".", 1)[-1]
+                if tail in ("file", "profile") and isinstance(v, str) and v:
+                    out[k] = rename(v)
+                elif tail in ("file", "profile") and isinstance(v, list) and "." in str(k):
+                    out[k] = [rename(x) if isinstance(x, str) and x else x for x in v]
+                else:
+                    out[k] = walk(v)
+            return out
+        if isinstance(obj, list):
+            return [walk(v) for v in obj]
+        return obj
+
+    new = walk(source)
+    return new, [(p, n) for p, n in copies.items()]
 
 
 def write_csv(path, cols: dict, missing: str = "nan") -> None:
@@ -295,7 +370,7 @@ def write_study_toml(path, source: dict) -> None:
     import tomli_w
 
     with open(path, "wb") as fh:
-        fh.write(b"# ridelab: the resolved study of this run (every default written out)\n")
+        fh.write(STUDY_HEADER)
         tomli_w.dump(_clean(source), fh)
 
 

@@ -157,7 +157,8 @@ def _check_out(out: str, study) -> pathlib.Path:
     p = pathlib.Path(out)
     if p.exists() and not p.is_dir():
         fail(f"--out {p}: exists and is not a folder")
-    if study is not None and (p / "study.toml").resolve() == pathlib.Path(study).resolve():
+    if (study is not None and (p / "study.toml").resolve() == pathlib.Path(study).resolve()
+            and not _written_by_ridelab(pathlib.Path(study))):
         fail(f"--out {p}: would replace the study file {study} with the resolved study "
              "(choose another folder)")
     where = p if p.is_dir() else p.resolve().parent
@@ -167,6 +168,17 @@ def _check_out(out: str, study) -> pathlib.Path:
     except OSError as e:
         fail(f"--out {p}: cannot write in {where}: {e.strerror or e}")
     return p
+
+
+def _written_by_ridelab(path: pathlib.Path) -> bool:
+    """Whether ``path`` is the resolved study.toml of a run (rerunning it in place is fine)."""
+    from ..results import STUDY_HEADER
+
+    try:
+        with open(path, "rb") as fh:
+            return fh.readline() == STUDY_HEADER
+    except OSError:
+        return False
 
 
 def _maybe_report(res, folder) -> None:
@@ -182,7 +194,9 @@ def run_files() -> set[str]:
     """Names of every file ``ridelab run`` (and ``ridelab plot``) may write into a run folder."""
     from .. import plots
 
-    return {"results.csv", "results.mat", "results.nc", "study.toml", "report.html",
+    from ..results import INPUTS
+
+    return {"results.csv", "results.mat", "results.nc", "study.toml", "report.html", INPUTS,
             "seed_stats.csv", "pareto.csv", "fig_pareto.png", plots.DAMPER_FILE, plots.ROAD_FILE,
             plots.TRANSMISSIBILITY_FILE, *plots.SWEEP_FILES.values()}
 
@@ -208,10 +222,15 @@ def staged(out: pathlib.Path, owned: set[str] = frozenset()):
             return
         written = set()
         for f in stage.iterdir():
+            if f.is_dir() and (out / f.name).is_dir():   # inputs/: replaced as a whole
+                shutil.rmtree(out / f.name)
             os.replace(f, out / f.name)
             written.add(f.name)
         for name in set(owned) - written:
-            (out / name).unlink(missing_ok=True)
+            if (out / name).is_dir():
+                shutil.rmtree(out / name)
+            else:
+                (out / name).unlink(missing_ok=True)
     finally:
         if stage.exists():
             shutil.rmtree(stage, ignore_errors=True)
