@@ -266,14 +266,11 @@ def _write(data: dict, coords: dict, attrs: dict, path) -> pathlib.Path:
                     var.set_auto_chartostring(False)
                     var[:] = chars.reshape(values.shape + (width,))
                     var.setncatts({**var_attrs, "_Encoding": "utf-8"})
-                elif values.dtype.kind == "f":
-                    var = nc.createVariable(name, values.dtype, dims, zlib=True, complevel=4,
-                                            shuffle=True, fill_value=np.nan)
+                else:   # floats compressed, NaN the fill value; integers as they are
+                    floats = dict(zlib=True, complevel=4, shuffle=True, fill_value=np.nan)
+                    var = nc.createVariable(name, values.dtype, dims,
+                                            **(floats if values.dtype.kind == "f" else {}))
                     var.set_auto_maskandscale(False)
-                    var[:] = values
-                    var.setncatts(var_attrs)
-                else:
-                    var = nc.createVariable(name, values.dtype, dims)
                     var[:] = values
                     var.setncatts(var_attrs)
             nc.setncatts(attrs)

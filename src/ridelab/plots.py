@@ -33,21 +33,24 @@ def pyplot():
     return plt
 
 
-def _save(fig, path: pathlib.Path) -> pathlib.Path:
-    plt = pyplot()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
-    plt.close(fig)
-    return path
-
-
 def _png(fig) -> bytes:
+    """The figure as PNG bytes (100 dpi); the figure is closed."""
     import io
 
     buf = io.BytesIO()
     fig.savefig(buf, dpi=100, format="png")
     pyplot().close(fig)
     return buf.getvalue()
+
+
+def _write_png(png: bytes, path: pathlib.Path) -> pathlib.Path:
+    with atomic_path(path) as tmp:
+        pathlib.Path(tmp).write_bytes(png)
+    return path
+
+
+def _save(fig, path: pathlib.Path) -> pathlib.Path:
+    return _write_png(_png(fig), path)
 
 
 def render_study_figures(study) -> dict[str, bytes]:
@@ -289,9 +292,7 @@ def write_figures(results, out_dir, transmissibility_kmh: float | None = None,
 
         fig = transmissibility_figure(study.vehicle, study.dampers, study.road,
                                       transmissibility_kmh / 3.6)
-        with atomic_path(out / TRANSMISSIBILITY_FILE) as tmp:
-            fig.savefig(tmp, dpi=100, format="png")
-        paths.append(out / TRANSMISSIBILITY_FILE)
+        paths.append(_save(fig, out / TRANSMISSIBILITY_FILE))
     spec = spectral if spectral is not None else spectral_curves(study, results.method)
     if spec is not None and any(len(v) != len(results.speeds_kmh) for v in spec.values()):
         spec = None   # results of other speeds than the study's (e.g. edited study.toml)
@@ -299,9 +300,7 @@ def write_figures(results, out_dir, transmissibility_kmh: float | None = None,
         paths.append(_save(sweep_figure(results, metric, spectral=spec), out / fname))
     rendered = rendered if rendered is not None else render_study_figures(study)
     for fname in (DAMPER_FILE, ROAD_FILE):
-        with atomic_path(out / fname) as tmp:
-            pathlib.Path(tmp).write_bytes(rendered[fname])
-        paths.append(out / fname)
+        paths.append(_write_png(rendered[fname], out / fname))
     return paths
 
 

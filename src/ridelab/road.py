@@ -192,11 +192,7 @@ class Waves:
         """
         if not self.fft_ready(dx):
             return self.elevation(dx * np.arange(count))
-        K = int(round(self.period / dx))
-        m = np.rint((self.n - self.n[0]) * self.period).astype(np.int64)
-        spec = np.zeros(K, dtype=complex)
-        np.add.at(spec, m % K, self.amplitude * np.exp(1j * self.phase))
-        base = scipy.fft.ifft(spec) * K
+        K, (base,) = self._fft_bases(dx, 1.0)
         J = np.arange(count)
         # carrier exp(i 2 pi n_1 x_J), its phase reduced modulo whole cycles first
         return np.imag(np.exp(2j * np.pi * np.mod(self.n[0] * dx * J, 1.0)) * base[J % K])
@@ -238,21 +234,29 @@ class Waves:
             y[:] = self.elevation(x)
             yd[:] = speed * self.slope(x)
             return
-        K = int(round(self.period / dx))
-        # On the grid x_J = J dx: n_i = n_1 + m_i g with integer m_i (g = 1/period) and g dx = 1/K,
-        # so 2 pi n_i x_J = 2 pi n_1 x_J + 2 pi m_i J / K: one inverse FFT of length K, indexed by
-        # J mod K, times a carrier.  Every value depends on J alone (bit-identical for any start).
-        m = np.rint((self.n - self.n[0]) * self.period).astype(np.int64)
-        c = self.amplitude * np.exp(1j * self.phase)
-        spec = np.zeros(K, dtype=complex)
-        spec_d = np.zeros(K, dtype=complex)
-        np.add.at(spec, m % K, c)
-        np.add.at(spec_d, m % K, c * (2 * np.pi * self.n))
-        base = scipy.fft.ifft(spec) * K
-        base_d = scipy.fft.ifft(spec_d) * K
+        _, (base, base_d) = self._fft_bases(dx, 1.0, 2 * np.pi * self.n)
         from .kernel import carrier_sample
 
         carrier_sample(base, base_d, self.n[0] * dx, j0, count, speed, y, yd)
+
+    def _fft_bases(self, dx: float, *weights) -> tuple[int, list]:
+        """FFT length ``K`` and, per weight, ``K`` times the inverse FFT of the waves' complex
+        amplitudes ``A_i exp(i phi_i)`` times the weight, placed at ``m_i mod K``.
+
+        On the grid x_J = J dx: n_i = n_1 + m_i g with integer m_i (g = 1/period) and
+        g dx = 1/K, so 2 pi n_i x_J = 2 pi n_1 x_J + 2 pi m_i J / K: one inverse FFT of
+        length K, indexed by J mod K, times a carrier.  Every value depends on J alone
+        (bit-identical for any start).
+        """
+        K = int(round(self.period / dx))
+        m = np.rint((self.n - self.n[0]) * self.period).astype(np.int64) % K
+        c = self.amplitude * np.exp(1j * self.phase)
+        bases = []
+        for w in weights:
+            spec = np.zeros(K, dtype=complex)
+            np.add.at(spec, m, c * w)
+            bases.append(scipy.fft.ifft(spec) * K)
+        return K, bases
 
     def variance(self) -> float:
         """Variance of the profile, ``sum A_i^2 / 2``, m^2."""
