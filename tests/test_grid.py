@@ -123,3 +123,16 @@ def test_shipped_example_grid_study():
     s = load_study(pathlib.Path(__file__).parents[1] / "examples" / "design_grid.toml")
     assert describe(s) == "4 case(s) x 25 damper(s) x 4 speed(s) x 5 seed(s) = 2000 simulations"
     assert case_names(s)[0] == "empty,class=B" and s.pareto["speeds_kmh"] == [40.0, 60.0]
+
+
+def test_names_are_short_but_keep_the_values_apart():
+    # 7/3 prints as 2.33333 (six significant digits, as %g); two values that agree to six
+    # digits get as many more as it takes to tell them apart, and the cases keep the exact
+    # values (the name is a label only).
+    s = parse(SHORT + '[grid]\n"damper.two-stage.beta" = [2.3333333333333335, 2.333331, 4.0]\n'
+              '"vehicle.m_s" = [1800.0, 1866.6666666666667]\n')
+    assert [d.name for d in s.dampers][1:] == [
+        "two-stage(beta=2.333333)", "two-stage(beta=2.333331)", "two-stage(beta=4)"]
+    assert case_names(s) == ["m_s=1800", "m_s=1866.67"]
+    assert {c.damper.params.get("beta") for c in s.cases()} >= {2.3333333333333335, 2.333331}
+    assert {c.vehicle.m_s for c in s.cases()} == {1800.0, 1866.6666666666667}

@@ -182,7 +182,8 @@ class GridSpec:
             j, k = divmod(j, len(vals))
             combo[p] = vals[k]
         combo = {p: combo[p] for p in self.case_keys}
-        name = ",".join([cname] * bool(cname) + [f"{_leaf(p)}={_fmt(v)}" for p, v in combo.items()])
+        name = ",".join([cname] * bool(cname) + [f"{_leaf(p)}={_fmt(v, self.case_keys[p])}"
+                                               for p, v in combo.items()])
         return name or self.data.get("name", "study"), {**cover, **combo}
 
     def names(self) -> list[str]:
@@ -263,7 +264,7 @@ def make_spec(data: dict, grid: dict, case_t) -> GridSpec:
             raise StudyError(f"grid.{path!r} = {values!r}: must be a non-empty list of values")
         if len({repr(v) for v in values}) != len(values):
             raise StudyError(f"grid.{path!r} = {values!r}: values must be distinct")
-        if len({_fmt(v) for v in values}) != len(values):
+        if len({_fmt(v, values) for v in values}) != len(values):
             raise StudyError(f"grid.{path!r} = {values!r}: values must be distinct in the case "
                              "and damper names they make (1 and 1.0 are the same name)")
     named = _cases(case_t, dampers, grid)
@@ -492,7 +493,7 @@ def _expand_dampers(dampers, damper_keys: dict):
         for vals in itertools.product(*keys.values()):
             e = dict(d)
             e.update(zip(keys, vals))
-            e["name"] = f"{name}(" + ",".join(f"{k}={_fmt(v)}" for k, v in zip(keys, vals)) + ")"
+            e["name"] = f"{name}(" + ",".join(f"{k}={_fmt(v, keys[k])}" for k, v in zip(keys, vals)) + ")"
             out.append(e)
     return out
 
@@ -501,10 +502,20 @@ def _leaf(path: str) -> str:
     return path.split(".")[-1]
 
 
-def _fmt(v) -> str:
+def _fmt(v, among=()) -> str:
+    """``v`` as it appears in a case or damper name.
+
+    A float gets the fewest significant digits, six at least, that keep it apart from
+    every other value of its list ``among`` (``2.3333333333333335`` is ``2.33333``
+    unless the list also holds ``2.333331``); the exact value is in the cases table.
+    """
     if isinstance(v, float):
-        short = f"{v:g}"
-        return short if float(short) == v else repr(v)
+        floats = [x for x in among if isinstance(x, float)]
+        for n in range(6, 18):
+            short = f"{v:.{n}g}"
+            if all(f"{x:.{n}g}" != short for x in floats if x != v):
+                return short
+        return repr(v)
     if isinstance(v, list):
         return "[" + " ".join(_fmt(x) for x in v) + "]"
     return str(v)
