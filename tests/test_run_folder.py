@@ -227,6 +227,13 @@ def test_odd_objects_are_one_line_and_leave_the_earlier_run(tmp_path, runs):
     one_line_exit_2(run("run", study, "--out", tmp_path / "dangling", "-q"),
                     "a symbolic link to", "which does not exist")
     assert not (tmp_path / "nowhere").exists()
+    # a run inside a run folder's bookkeeping folder (which recovery may empty): refused
+    d = tmp_path / "nested"
+    shutil.copytree(folder_a, d, symlinks=True)
+    before = tree(tmp_path)
+    for inner in (d / ".ridelab", d / ".ridelab" / "new"):
+        one_line_exit_2(run("run", study, "--out", inner, "-q"), "bookkeeping folder .ridelab")
+    assert tree(tmp_path) == before
 
 
 def test_study_csv_inside_the_folder_is_never_written(tmp_path, runs):

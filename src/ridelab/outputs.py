@@ -369,6 +369,9 @@ def check_out(out, *, study=None, study_file=None, force: bool = False) -> pathl
     if p.is_symlink() and not p.exists():
         raise FolderError(f"{p}: a symbolic link to {os.readlink(p)}, which does not exist "
                           "(give a folder)")
+    if HIDDEN in p.absolute().parts or HIDDEN in p.resolve().parts:
+        raise FolderError(f"{p}: inside a run folder's own bookkeeping folder {HIDDEN} "
+                          "(give another folder)")
     if p.exists() and not p.is_dir():
         raise FolderError(f"{p}: exists and is not a folder")
     where = p
