@@ -724,3 +724,31 @@ def test_a_run_committed_meanwhile_is_not_replaced_unseen(tmp_path, runs):
     with outputs.writing(d, study=b.study, seen=outputs.run_id(d)) as stage:
         (stage / "results.csv").write_text("b\n")
     assert (d / "results.csv").read_text() == "b\n"
+
+
+def test_report_redraws_a_deleted_figure_and_plot_refreshes_the_report(tmp_path):
+    # a figure the user deleted is ridelab's own output, not a changed run: `ridelab report`
+    # embeds a redrawn one and the folder checks again; `ridelab plot --transmissibility`
+    # puts the new figure into report.html as well (the report is rebuilt with the figures)
+    study = tmp_path / "s.toml"
+    study.write_text(TINY)
+    d = tmp_path / "out"
+    assert run("run", study, "--out", d, "-q").exit_code == 0
+    gone = d / "fig5_dva.png"
+    assert gone.is_file() and "fig_transmissibility.png" not in (d / "report.html").read_text()
+    n_png = (d / "report.html").read_text().count("data:image/png;base64,")
+    gone.unlink()
+    r = run("report", d)
+    assert r.exit_code == 0, r.output
+    man = assert_complete(d)
+    assert "fig5_dva.png" not in man["files"] and "report.html" in man["files"]
+    assert (d / "report.html").read_text().count("data:image/png;base64,") == n_png   # redrawn
+    r = run("plot", d, "--transmissibility", "40")
+    assert r.exit_code == 0 and "report.html" in r.output, r.output
+    man = assert_complete(d)
+    assert {"fig5_dva.png", "fig_transmissibility.png", "report.html"} <= set(man["files"])
+    page = (d / "report.html").read_text()
+    import base64
+
+    png = base64.b64encode((d / "fig_transmissibility.png").read_bytes()).decode()
+    assert png[:2000] in page    # the page embeds the figure just drawn

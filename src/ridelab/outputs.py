@@ -505,8 +505,13 @@ def _write_json(path: pathlib.Path, obj) -> None:
 
 
 def _commit(d: pathlib.Path, stage: pathlib.Path, vouched: dict, force: bool, protected: set,
-            update: bool, old_run: str | None = None) -> dict:
-    """Commit ``stage/new`` into ``d``; returns the new manifest."""
+            update: bool, old_run: str | None = None, rebuilds=()) -> dict:
+    """Commit ``stage/new`` into ``d``; returns the new manifest.
+
+    With ``update``, a file of ``rebuilds`` that is missing from ``d`` and was not
+    written again leaves the manifest (a deleted figure ``ridelab report`` does not
+    redraw: the folder then matches its manifest again).
+    """
     from . import __version__
 
     new = stage / "new"
@@ -535,7 +540,9 @@ def _commit(d: pathlib.Path, stage: pathlib.Path, vouched: dict, force: bool, pr
     _check(d, set(place) if update else set(place) | output_names(), vouched, force, protected)
     remove = {}
     if update:
-        files = {**{k: v for k, v in vouched.items() if k.split("/")[0] not in place}, **files}
+        kept = {k: v for k, v in vouched.items() if k.split("/")[0] not in place
+                and not (k.split("/")[0] in rebuilds and not os.path.lexists(d / k))}
+        files = {**kept, **files}
     else:
         for rel, entry in vouched.items():
             if rel.split("/")[0] in place:
@@ -745,7 +752,7 @@ def writing(folder, *, force: bool = False, study=None, study_file=None, update:
             try:
                 yield stage / "new"
                 _commit(d, stage, vouched, force, _protected(study, study_file), update,
-                        man.get("run"))
+                        man.get("run"), rebuilds)
             except BaseException:
                 if stage.exists() and not (stage / JOURNAL).exists():
                     _discard(stage)

@@ -24,7 +24,9 @@ def report_cmd(folder):
 
     p = pathlib.Path(folder)
     try:   # committed into FOLDER's run (see ridelab.outputs)
-        with outputs.writing(p, update=True, rebuilds={REPORT_FILE}) as stage:
+        # a deleted figure is not a changed run: the page draws it, the manifest drops it
+        with outputs.writing(p, update=True,
+                             rebuilds={REPORT_FILE} | outputs.figure_names()) as stage:
             text = build_report(read_results(p), p)   # embeds FOLDER's figures
             (stage / REPORT_FILE).write_text(text, encoding="utf-8")
     except (StudyError, outputs.FolderError) as e:

@@ -209,18 +209,24 @@ def plot_cmd(folder, trans_kmh):
         fail(f"--transmissibility {trans_kmh}: must be a finite speed > 0 km/h")
     from ..pareto import write_pareto_figure
     from ..plots import write_figures
+    from ..report import REPORT_FILE, build_report
     from ..results import read_results
     from ..study import StudyError
     from . import explore
 
-    try:   # the figures are committed into FOLDER's run (see ridelab.outputs)
-        with outputs.writing(folder, update=True, rebuilds=outputs.figure_names()) as stage:
+    report = REPORT_FILE in (outputs.read_manifest(folder) or {}).get("files", {})
+    rebuilds = outputs.figure_names() | ({REPORT_FILE} if report else set())
+    try:   # the figures (and the report that embeds them) are committed into FOLDER's run
+        with outputs.writing(folder, update=True, rebuilds=rebuilds) as stage:
             res = read_results(folder)
             paths = [] if explore.is_large(res) else write_figures(res, stage, trans_kmh)
             paths += write_pareto_figure(res, stage)
+            if report:
+                text = build_report(res, folder, fresh=stage)
+                (stage / REPORT_FILE).write_text(text, encoding="utf-8")
     except (StudyError, outputs.FolderError) as e:
         fail(str(e))
-    click.echo(f"redrew {len(paths)} figures in {folder}/")
+    click.echo(f"redrew {len(paths)} figures in {folder}/" + " and its report.html" * report)
 
 
 def _check_out(out: str, study, s, force: bool) -> pathlib.Path:

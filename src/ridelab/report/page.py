@@ -1055,12 +1055,13 @@ class _Report:
 
         known = set(plots.SWEEP_FILES.values()) | {plots.DAMPER_FILE, plots.ROAD_FILE, PARETO_FIG}
         out = []
-        for p in sorted(self.folder.glob("*.png")):
-            if p.name in known or p.name.startswith("."):
+        names = {p.name for d in (self.folder, self.fresh) if d is not None for p in d.glob("*.png")}
+        for name in sorted(names):
+            if name in known or name.startswith("."):
                 continue
-            data = self._folder_png(p.name, must_be_fresh=False)
+            data = self._folder_png(name, must_be_fresh=False)
             if data is not None:
-                out.append(_figure(data, p.name, _e(p.name)))
+                out.append(_figure(data, name, _e(name)))
         return ('<div class="figs">' + "".join(out) + "</div>") if out else ""
 
 
