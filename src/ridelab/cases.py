@@ -42,6 +42,20 @@ class Case:
         Labels of the case in the results (``damper``, ``speed_kmh``, ``seed``
         and, in a grid study, ``case``); not part of the simulation (excluded
         from comparison and hashing).
+    model : ridelab.models.VehicleSpec or None
+        The vertical model of a model study (issue 13; ``vehicle`` is then only
+        its front quarter, see :class:`ridelab.study.Study`); None: the seed's
+        3-DOF model ``vehicle``.
+    rear_damper : PiecewiseLinearDamper or None
+        The rear axle's law of a per-axle damper; None: ``damper`` at every axle.
+    tracks : str
+        Cross-track coherence of a ``"full"`` model (``road.tracks``).
+    nonlinear : ridelab.multibody.Nonlinear or None
+        Nonlinear options of the lane (unilateral tyre, bump stops; issue 14);
+        None: the linear springs.
+
+    A case with a ``model`` or a ``nonlinear`` runs through :mod:`ridelab.multibody`
+    (:func:`is_multibody`), every other one on the seed's unchanged path.
     """
 
     vehicle: Vehicle
@@ -52,6 +66,34 @@ class Case:
     step: float | None = None
     run_in: float | None = None
     tags: dict = field(default_factory=dict, compare=False, hash=False)
+    model: object = None
+    rear_damper: PiecewiseLinearDamper | None = None
+    tracks: str = "isotropic"
+    nonlinear: object = None
+
+    @property
+    def spec(self):
+        """The case's :class:`ridelab.models.VehicleSpec` (the seed's 3-DOF one without a model)."""
+        if self.model is not None:
+            return self.model
+        from .models import VehicleSpec
+
+        return VehicleSpec.from_vehicle(self.vehicle)
+
+    def lumped(self):
+        """The case's :class:`ridelab.models.LumpedModel` with its damper laws per axle."""
+        return self.spec.build(self.damper, self.rear_damper)
+
+
+def is_multibody(case: Case) -> bool:
+    """Whether ``case`` runs through :mod:`ridelab.multibody` (a model or nonlinear options).
+
+    Parameters
+    ----------
+    case : Case
+        The simulation.
+    """
+    return case.model is not None or case.nonlinear is not None
 
 
 def plain_cases(study, case: str | None = None) -> list[Case]:
@@ -72,9 +114,16 @@ def plain_cases(study, case: str | None = None) -> list[Case]:
     head = {} if case is None else {"case": case}
     speeds = [(float(v), float(round(v * 3.6, 9))) for v in study.speeds]
     seeds = [int(s) for s in study.seeds]
+    model = getattr(study, "model", None)
+    if model is None:
+        return [Case(study.vehicle, d, study.road, v, s, study.step, study.run_in,
+                     {**head, "damper": d.name, "speed_kmh": kmh, "seed": s})
+                for d in study.dampers for v, kmh in speeds for s in seeds]
+    rears = study.rear_dampers or (None,) * len(study.dampers)
     return [Case(study.vehicle, d, study.road, v, s, study.step, study.run_in,
-                 {**head, "damper": d.name, "speed_kmh": kmh, "seed": s})
-            for d in study.dampers for v, kmh in speeds for s in seeds]
+                 {**head, "damper": d.name, "speed_kmh": kmh, "seed": s}, model=model,
+                 rear_damper=r, tracks=study.tracks)
+            for d, r in zip(study.dampers, rears) for v, kmh in speeds for s in seeds]
 
 
 def study_cases(study) -> list[Case]:

@@ -175,6 +175,25 @@ METRICS = tuple(METRIC)
 PAPER = ("dva", "bva", "sdd", "tdl")
 
 
+#: Metrics per seat and per wheel station of the vertical models (issue 13), by location
+#: dimension: results.csv has ``<key>_<location><unit suffix>`` (``dva_driver_m_s2``,
+#: ``sdd_rear_m``, ``tdl_front_left``), results.nc ``<key>_at_<dimension>``.
+LOCATED = {"seat": ("dva", "bva"), "axle": ("sdd", "tdl")}
+
+
+def located_column(key: str, location: str) -> str:
+    """results.csv column of metric ``key`` at a seat or station: ``dva_driver_m_s2``.
+
+    Parameters
+    ----------
+    key : str
+        A metric of :data:`LOCATED`.
+    location : str
+        Seat or station name.
+    """
+    return f"{key}_{location}{METRIC[key].suffix}"
+
+
 @dataclass(frozen=True)
 class Parameter:
     """Units of a study parameter shown beside the metrics.
@@ -229,5 +248,5 @@ def by_column(column: str) -> Metric | None:
 
 
 __all__ = ["Metric", "Limit", "Parameter", "METRIC", "METRICS", "TRANSIENT", "TRANSIENT_METRIC",
-           "PAPER", "COMFORT_LIMIT",
+           "PAPER", "COMFORT_LIMIT", "LOCATED", "located_column",
            "DAMPER_PARAMS", "PARAM_UNITS", "by_column"]

@@ -26,7 +26,8 @@ import tempfile
 import numpy as np
 
 from . import iso2631
-from .metrics import DAMPER_PARAMS, METRIC, METRICS, PARAM_UNITS, TRANSIENT, TRANSIENT_METRIC
+from .metrics import (DAMPER_PARAMS, LOCATED, METRIC, METRICS, PARAM_UNITS, TRANSIENT,
+                      TRANSIENT_METRIC, located_column)
 
 #: Dimensions of a simulation (one results.csv row), in array order; ``metric`` follows.
 DIMS = ("case", "damper", "speed", "seed")
@@ -83,6 +84,10 @@ class Results:
         An event study's transient metrics (:data:`ridelab.metrics.TRANSIENT`,
         :mod:`ridelab.events`), written after the metrics in results.csv; None
         (every other study): the columns of :data:`METRICS` only.
+    located : ridelab.located.Located, optional
+        A model study's metrics per seat and per wheel station (issue 13), rows
+        as ``cases``: results.csv gains ``dva_<seat>_m_s2`` ... after the metrics,
+        results.nc the ``seat`` and ``axle`` dimensions.
 
     Attributes
     ----------
@@ -98,10 +103,16 @@ class Results:
     approximate : dict
     transient : ndarray or None
         Shape (case, damper, speed, seed, len(TRANSIENT)) for an event study, else None.
+    seat_values, axle_values : ndarray or None
+        A model study's metrics per location, shapes (case, damper, speed, seed, seat,
+        len(LOCATED["seat"])) and (..., axle, len(LOCATED["axle"])); None otherwise.
+    locations : dict
+        ``{"seat": names, "axle": names, "seat_x": m, "axle_x": m}`` of those (empty
+        otherwise).
     """
 
     def __init__(self, study, cases, metrics, method: str = "time", approximate=None,
-                 transient=None):
+                 transient=None, located=None):
         tags = [dict(t) for t in cases]
         M = np.asarray(metrics, dtype=float).reshape(len(tags), len(METRICS))
         known = [n for n, _ in _case_studies(study)]
@@ -132,6 +143,19 @@ class Results:
             T[idx] = np.asarray(transient, dtype=float).reshape(len(tags), len(TRANSIENT))
             T.flags.writeable = False
             self.transient = T
+        if located is not None:
+            self._set_located(located, idx, shape)
+
+    def _set_located(self, located, idx, shape) -> None:
+        """Place the rows of a :class:`ridelab.located.Located` on the array (model studies)."""
+        self.locations = {"seat": tuple(located.seats), "axle": tuple(located.axles),
+                          "seat_x": tuple(located.seat_x), "axle_x": tuple(located.axle_x)}
+        for name, dim in (("seat_values", "seat"), ("axle_values", "axle")):
+            rows = np.asarray(getattr(located, dim), dtype=float)
+            full = np.full(shape + rows.shape[1:], np.nan)
+            full[idx] = rows
+            full.flags.writeable = False
+            setattr(self, name, full)
 
     @classmethod
     def from_array(cls, study, values, present, coords, method: str = "time",
@@ -179,6 +203,10 @@ class Results:
         self.transient = None
         #: An event run's time histories, [(tags, {column: ndarray})] (crossings.csv), else None.
         self.histories = None
+        #: A model study's metrics per seat and station (issue 13), else None and {}.
+        self.seat_values = None
+        self.axle_values = None
+        self.locations: dict = {}
         self._cache: dict = {}
 
     # ------------------------------------------------------------------ labels
@@ -384,6 +412,11 @@ class Results:
                 and np.array_equal(self.present, other.present)
                 and np.array_equal(self.values, other.values, equal_nan=True)
                 and self.method == other.method and self.approximate == other.approximate
+                and self.locations == other.locations
+                and all((a is None and b is None) or (a is not None and b is not None
+                                                      and np.array_equal(a, b, equal_nan=True))
+                        for a, b in ((self.seat_values, other.seat_values),
+                                     (self.axle_values, other.axle_values)))
                 and getattr(self.study, "name", None) == getattr(other.study, "name", None))
 
     __hash__ = None
@@ -408,9 +441,54 @@ class Results:
             T = self.transient[self.present]
             for k, name in enumerate(TRANSIENT):
                 cols[TRANSIENT_METRIC[name].column] = T[:, k]
+        cols.update(self.located_columns())
         cols["comfort_dva"] = [iso2631.comfort_class(a) for a in M[:, METRICS.index("dva")]]
         cols["method"] = [self._method_of(d) for d in cols["damper"]]
         return cols
+
+    def located_columns(self) -> dict:
+        """The per-seat and per-station columns of results.csv (model studies; else empty):
+        ``dva_<seat>_m_s2``, ``bva_<seat>_m_s2`` for every seat, then ``sdd_<axle>_m``,
+        ``tdl_<axle>`` for every wheel station, one row per simulation."""
+        out: dict = {}
+        if self.seat_values is None:
+            return out
+        for dim, arr in (("seat", self.seat_values[self.present]),
+                         ("axle", self.axle_values[self.present])):
+            for j, loc in enumerate(self.locations[dim]):
+                for k, key in enumerate(LOCATED[dim]):
+                    out[located_column(key, loc)] = arr[:, j, k]
+        return out
+
+    def located_metric(self, name: str, location: str, damper: str,
+                       case: str | None = None) -> np.ndarray:
+        """One metric at one seat or station against speed, mean over seeds (model studies).
+
+        Parameters
+        ----------
+        name : str
+            ``"dva"``, ``"bva"`` (at a seat) or ``"sdd"``, ``"tdl"`` (at a station).
+        location : str
+            Seat or station name.
+        damper : str
+            Damper name.
+        case : str, optional
+            Case label (required with several cases).
+
+        Returns
+        -------
+        ndarray, shape (len(speeds_kmh),)
+        """
+        dim = "seat" if name in LOCATED["seat"] else "axle"
+        arr = self.seat_values if dim == "seat" else self.axle_values
+        if arr is None:
+            raise ValueError("Results: no per-location metrics (not a model study)")
+        c = self._case_index(case)
+        d = self.dampers.index(damper)
+        j = self.locations[dim].index(location)
+        v = arr[c, d, :, :, j, LOCATED[dim].index(name)]
+        with np.errstate(invalid="ignore"):
+            return np.nanmean(v, axis=-1) if np.isfinite(v).any() else v[:, 0].copy()
 
     def to_dataframe(self):
         """A pandas DataFrame with the columns of results.csv (``case`` first with several cases)."""
@@ -505,6 +583,18 @@ class Results:
                                                   dtype=object), {"long_name": p})
 
         coords = {d: (d, self.coords[d], dict(DIM_INFO[d][3])) for d in DIMS}
+        if self.seat_values is not None:     # a model study (issue 13): seat and axle dimensions
+            for dim, arr in (("seat", self.seat_values), ("axle", self.axle_values)):
+                coords[dim] = (dim, np.array(self.locations[dim], dtype=object),
+                               {"long_name": "seat" if dim == "seat" else "wheel station"})
+                data[f"{dim}_x_m"] = ((dim,), np.array(self.locations[f"{dim}_x"], dtype=float),
+                                      {"units": "m", "long_name": f"{dim} position ahead of the "
+                                                                  "centre of gravity"})
+                for k, key in enumerate(LOCATED[dim]):
+                    m = METRIC[key]
+                    data[f"{key}_at_{dim}"] = (dims + (dim,), arr[..., k],
+                                               {"units": m.cf_unit,
+                                                "long_name": f"{m.label}, at each {dim}"})
         name = getattr(self.study, "name", "")
         attrs = {"title": f"ridelab study {name}", "study": name, "method": self.method,
                  "source": f"ridelab {__version__}", "Conventions": "CF-1.8"}
@@ -1023,12 +1113,27 @@ def _from_netcdf(study, path) -> Results:
             csv = pathlib.Path(path).with_name("results.csv")
             if method == "spectral" and csv.is_file():
                 approx = _from_csv(study, csv).approximate
+        located = None
+        if "dva_at_seat" in data:           # a model study (issue 13)
+            located = {"seat": tuple(str(x) for x in data["seat"][1]),
+                       "axle": tuple(str(x) for x in data["axle"][1]),
+                       "seat_x": tuple(float(x) for x in data["seat_x_m"][1]),
+                       "axle_x": tuple(float(x) for x in data["axle_x_m"][1])}
+            arrays = {dim: np.stack([data[f"{k}_at_{dim}"][1] for k in LOCATED[dim]], axis=-1)
+                      for dim in LOCATED}
     except KeyError as e:
         raise StudyError(f"{path}: no variable {e.args[0]!r} (not written by this ridelab; "
                          "rerun the study)") from None
     except (OSError, ValueError, RuntimeError) as e:
         raise StudyError(f"{path}: cannot read: {e}".splitlines()[0]) from None
-    return Results.from_array(study, values, present, coords, method, approx)
+    res = Results.from_array(study, values, present, coords, method, approx)
+    if located is not None:
+        res.locations = located
+        for dim, name in (("seat", "seat_values"), ("axle", "axle_values")):
+            a = np.array(arrays[dim], dtype=float)
+            a.flags.writeable = False
+            setattr(res, name, a)
+    return res
 
 
 def _from_csv(study, csv) -> Results:
@@ -1058,9 +1163,27 @@ def _from_csv(study, csv) -> Results:
     method = str(df["method"].iloc[0]).split()[0] if "method" in df.columns and len(df) else "time"
     approx = ({str(d): True for d, m in zip(df["damper"], df["method"]) if "approximate" in str(m)}
               if "method" in df.columns else {})
+    located = None
+    if getattr(study, "model", None) is not None:     # a model study's columns per location
+        from .located import Located
+
+        lm = study.model.build(study.dampers[0], study.rear_dampers[0]
+                               if study.rear_dampers else None)
+        located = Located.empty(lm, len(df))
+        for dim, names, arr in (("seat", located.seats, located.seat),
+                                ("axle", located.axles, located.axle)):
+            for j, loc in enumerate(names):
+                for k, key in enumerate(LOCATED[dim]):
+                    c = located_column(key, loc)
+                    if c not in df.columns:
+                        raise StudyError(f"{csv}: missing column {c!r}")
+                    try:
+                        arr[:, j, k] = df[c].to_numpy(dtype=float)
+                    except (ValueError, TypeError):
+                        raise StudyError(f"{csv}: non-numeric values in column {c!r}") from None
     try:
         return Results(study, cases, metrics, "spectral" if method.startswith("spectral")
-                       else method, approx)
+                       else method, approx, located=located)
     except ValueError as e:
         raise StudyError(f"{csv}: {e}") from None
 

@@ -40,7 +40,13 @@ class StudyError(ValueError):
 TOP = {"name", "description", "vehicle", "damper", "road", "speeds", "run", "solver",
        "grid", "case", "pareto",   # these three: ridelab.grid
        "optimise"}                 # ridelab.optimise (`ridelab run` runs the base study)
-VEHICLE = {"preset", "m_u", "m_s", "m_d", "k_t", "c_t", "k_s", "k_d", "c_d", "contact"}
+VEHICLE = {"preset", "m_u", "m_s", "m_d", "k_t", "c_t", "k_s", "k_d", "c_d", "contact",
+           # the vertical models of issue 13 (ridelab.models)
+           "model", "i_y", "a_m", "b_m", "i_x", "track_m", "front", "rear", "seat"}
+#: Keys of ``[vehicle.front]`` / ``[vehicle.rear]`` (a whole axle, ridelab.models.Axle).
+AXLE = {"m_u", "k_s", "k_t", "c_t", "track_m"}
+#: Keys of a ``[[vehicle.seat]]`` (ridelab.models.Seat).
+SEAT = {"name", "x_m", "y_m", "m_d", "k_d", "c_d"}
 DAMPER = {
     "linear": {"name", "type", "c_s0"},
     "two-stage": {"name", "type", "c_s0", "beta", "alpha_c", "alpha_r", "gamma_c", "gamma_r"},
@@ -53,7 +59,7 @@ DAMPER = {
     "active-skyhook": {"name", "type", "c_min", "c_sky"},
 }
 ROAD = {"class", "gd_n0_m3", "n0_cycles_m", "waviness", "band", "band_kind", "n_waves",
-        "length_m", "spacing", "profile", "random", "event"}
+        "length_m", "spacing", "profile", "random", "event", "tracks"}
 #: Keys of a ``[[road.event]]`` (ridelab.events).
 EVENT = {"type", "at_m", "length_m", "height_m", "ramp_m", "file"}
 SPEEDS = {"start_kmh", "stop_kmh", "step_kmh", "list_kmh"}
@@ -116,6 +122,13 @@ RANGES: dict[str, Range] = {
     "vehicle.k_s": Range(1e2, 1e8, "N/m", "suspension spring"),
     "vehicle.k_d": Range(10.0, 1e7, "N/m", "seat spring"),
     "vehicle.c_d": Range(0.0, 1e5, "N*s/m", "seat damping"),
+    "vehicle.i_y": Range(1.0, 1e7, "kg m^2", "body pitch inertia about the centre of gravity"),
+    "vehicle.i_x": Range(1.0, 1e7, "kg m^2", "body roll inertia about the centre of gravity"),
+    "vehicle.a_m": Range(0.05, 20.0, "m", "centre of gravity to front axle"),
+    "vehicle.b_m": Range(0.05, 20.0, "m", "centre of gravity to rear axle"),
+    "vehicle.track_m": Range(0.3, 4.0, "m", "track width, left to right wheel centres"),
+    "vehicle.seat.x_m": Range(-25.0, 25.0, "m", "seat position ahead of the centre of gravity"),
+    "vehicle.seat.y_m": Range(-3.0, 3.0, "m", "seat position left of the centre line"),
     "damper.c_s0": Range(1.0, 1e6, "N*s/m", "linear equivalent damping"),
     "damper.beta": Range(0.05, 20.0, "", "rebound/compression ratio"),
     "damper.alpha_c": Range(-10.0, -1e-3, "m/s", "compression saturation velocity, < 0"),
@@ -325,6 +338,46 @@ def check_modes(vehicle, where: str = "vehicle") -> None:
         raise StudyError(f"{where}: slowest natural frequency {f:.3g} Hz (vehicle.k_s, k_d "
                          f"over m_s, m_d): must be at least {MIN_MODE_HZ:g} Hz, a mode the "
                          "road record can hold")
+
+
+def check_model(model, where: str = "vehicle") -> float:
+    """Rate and mode checks of a lumped model (:class:`ridelab.models.LumpedModel`).
+
+    The bound of :func:`rate_bound` on the model's own ``M, C, K`` (each station's
+    damper at its steepest slope times its share) must stay at most
+    :data:`MAX_RATE_HZ`, the slowest undamped mode at least :data:`MIN_MODE_HZ`.
+
+    Parameters
+    ----------
+    model : ridelab.models.LumpedModel
+        The model with its stations' damper laws.
+    where : str
+        Prefix of the message.
+
+    Returns
+    -------
+    float
+        The rate bound, rad/s.
+    """
+    slopes = [s.share * max_slope(s.damper) for s in model.stations]
+    M, C, K = model.matrices(slopes)
+    m = np.diag(M)
+    a_rows = np.abs(C).sum(1) / m
+    b_rows = np.abs(K).sum(1) / m
+    rows = (a_rows + np.sqrt(a_rows ** 2 + 4 * b_rows)) / 2
+    i = int(np.argmax(rows))
+    if rows[i] > 2 * math.pi * MAX_RATE_HZ:
+        raise StudyError(
+            f"{where}: coordinate {model.dof_names[i]} moves at up to "
+            f"{rows[i] / (2 * math.pi):.4g} Hz (its mass or inertia against its springs and "
+            f"dampers): must be at most {MAX_RATE_HZ:g} Hz so the RK4 step can follow it "
+            "(a heavier mass or a softer spring or damper)")
+    f = float(np.min(model.modes()[0]))
+    if not f >= MIN_MODE_HZ:
+        raise StudyError(f"{where}: slowest natural frequency {f:.3g} Hz: must be at least "
+                         f"{MIN_MODE_HZ:g} Hz, a mode the road record can hold (stiffer "
+                         "springs or a smaller inertia)")
+    return float(rows[i])
 
 
 def max_slope(damper) -> float:

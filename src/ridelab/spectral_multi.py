@@ -516,3 +516,73 @@ def expected_metrics(model: LumpedModel, road: RoadSpec, speed: float, *,
         out["bva"] = out[f"bva_{first}_m_s2"]
         out["driver_rms"] = math.sqrt(var[f"a_{first}"])
     return out
+
+
+def case_metrics(cases, *, points_per_decade: int = POINTS_PER_DECADE):
+    """Spectral metrics of model cases (``run.method = "spectral"``): seed columns and per location.
+
+    The counterpart of :func:`ridelab.spectral.spectral_metrics` for the cases of a
+    model study (:attr:`ridelab.cases.Case.model`): each case's model with its
+    damper law per axle, the wheel inputs' cross-spectral density (wheelbase
+    delay, the case's cross-track coherence ``tracks``), the road's band at the
+    case's speed, analog Wk.  Exact for linear dampers; damper laws with
+    breakpoints are linearised at every station at once (:func:`linearise`,
+    approximate).
+
+    Parameters
+    ----------
+    cases : sequence of ridelab.cases.Case
+        Cases of one model layout on synthetic roads.
+    points_per_decade : int
+        Quadrature density.
+
+    Returns
+    -------
+    metrics : ndarray, shape (len(cases), len(ridelab.metrics.METRICS))
+        The seed's columns (see :mod:`ridelab.located`); ``crest_factor`` and the
+        peaks NaN (no spectral expectation), ``vdv`` ``(3 E[a_w^2]^2 T)^(1/4)``
+        for Gaussian responses, ``sdd_offset`` the static offset of the front
+        station's linearised law.
+    located : ridelab.located.Located
+        DVA and BVA per seat, SDD and TDL per station.
+    """
+    from .located import Located
+    from .metrics import LOCATED, METRICS
+    from .spectral import _check_road
+
+    cases = list(cases)
+    models = [c.lumped() for c in cases]
+    loc = Located.empty(models[0], len(cases))
+    out = np.full((len(cases), len(METRICS)), np.nan)
+    col = {k: i for i, k in enumerate(METRICS)}
+    cache: dict = {}
+    for i, (c, model) in enumerate(zip(cases, models)):
+        _check_road(c.road)
+        key = (c.road, c.speed)
+        if key not in cache:
+            cache[key] = road_excitation(c.road, c.speed, points_per_decade=points_per_decade)
+        exc = cache[key]
+        lin = linearise(model, exc, c.speed, coherence=c.tracks, waviness=c.road.waviness)
+        var = response_variances(model, exc, c.speed, coherence=c.tracks,
+                                 waviness=c.road.waviness, c_s=lin.c_eq)
+        for j, s in enumerate(model.seats):
+            loc.seat[i, j, LOCATED["seat"].index("dva")] = math.sqrt(var[f"aw_{s.name}"])
+            loc.seat[i, j, LOCATED["seat"].index("bva")] = math.sqrt(var[f"bva_{s.name}"])
+        for j, st in enumerate(model.stations):
+            loc.axle[i, j, LOCATED["axle"].index("sdd")] = math.sqrt(var[f"sdd_{st.name}"]
+                                                                     + lin.sdd_mean[j] ** 2)
+            loc.axle[i, j, LOCATED["axle"].index("tdl")] = math.sqrt(var[f"tdl_{st.name}"])
+        if model.seats:
+            first = model.seats[0].name
+            aw2 = var[f"aw_{first}"]
+            out[i, col["dva"]] = math.sqrt(aw2)
+            out[i, col["bva"]] = math.sqrt(var[f"bva_{first}"])
+            out[i, col["driver_rms"]] = math.sqrt(var[f"a_{first}"])
+            if exc.duration is not None:      # E[a^4] = 3 sigma^4 for a Gaussian response
+                out[i, col["vdv"]] = (3.0 * aw2 ** 2 * exc.duration) ** 0.25
+        else:
+            out[i, col["bva"]] = math.sqrt(var["a_z"])
+        out[i, col["sdd"]] = loc.axle[i, 0, LOCATED["axle"].index("sdd")]
+        out[i, col["tdl"]] = loc.axle[i, 0, LOCATED["axle"].index("tdl")]
+        out[i, col["sdd_offset"]] = lin.sdd_mean[0]
+    return out, loc

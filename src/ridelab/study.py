@@ -27,12 +27,14 @@ from importlib import resources
 import numpy as np
 
 from . import damper as damper_mod
+from . import models as models_mod
 from . import semiactive
 from . import grid as grid_mod
 from . import schema
 from .cases import Case, study_cases
 from .events import EventRoad
 from .road import MeasuredRoad, RoadSpec
+from .tracks import TRACKS, TwoTrackRoad
 from .schema import (DAMPER as _DAMPER, ROAD as _ROAD, RUN as _RUN, SOLVER as _SOLVER,
                      SPEEDS as _SPEEDS, TOP as _TOP, VEHICLE as _VEHICLE, StudyError, check)
 from .vehicle import PRESETS, Vehicle
@@ -91,6 +93,20 @@ class Study:
     pareto : dict
         Pareto settings of a grid study (``speeds_kmh``, ``objectives``,
         ``aggregate``, see :mod:`ridelab.pareto`); empty: the defaults.
+    model : ridelab.models.VehicleSpec or None
+        The vertical model of ``[vehicle] model`` (``"quarter-2dof"``,
+        ``"pitch-plane"``, ``"full"``; issue 13), run by :mod:`ridelab.multi_engine`;
+        None (the default and the seed study): the seed's 3-DOF model ``vehicle``
+        on its own path.  With a model, ``vehicle`` is only its front quarter (the
+        front axle, the body mass share ``b / (a + b)`` and the first seat), which
+        the cost estimate of :mod:`ridelab.cost` sizes the run by.
+    rear_dampers : tuple
+        Per damper (aligned with ``dampers``), the rear axle's law of a
+        ``[[damper]]`` given per axle (``front = {...}``, ``rear = {...}``), or
+        None where one law serves every axle; empty: one law each.
+    tracks : str
+        Cross-track coherence of a ``"full"`` model's left and right wheels
+        (``road.tracks``: ``"isotropic"``, ``"identical"``, ``"independent"``).
     """
 
     name: str
@@ -109,9 +125,15 @@ class Study:
     grid: object = field(default=None, compare=False, repr=False)
     #: Pareto settings of a grid study (ridelab.grid); empty: the defaults.
     pareto: dict = field(default_factory=dict, compare=False, repr=False)
+    #: The vertical model (ridelab.models.VehicleSpec) of a model study; None: the seed path.
+    model: object = None
+    #: Rear-axle damper laws of per-axle dampers (aligned with dampers; None: one law).
+    rear_dampers: tuple = ()
+    #: Cross-track coherence of a full model (road.tracks).
+    tracks: str = "isotropic"
 
     def __post_init__(self):
-        for k in ("dampers", "seeds"):          # lists from Python are taken as tuples
+        for k in ("dampers", "seeds", "rear_dampers"):   # lists from Python are taken as tuples
             if isinstance(getattr(self, k), list):
                 object.__setattr__(self, k, tuple(getattr(self, k)))
         validate(self)
@@ -251,10 +273,20 @@ def parse_study(data: dict, base_dir: pathlib.Path | None) -> Study:
 def _parse_plain(data: dict, base_dir) -> Study:
     _keys(data, _TOP - {"grid", "case", "pareto"}, "study")
     name = _str(data, "name", "study", "study")
-    veh = _vehicle(_table(data, "vehicle"))
-    dampers = _dampers(data.get("damper"), base_dir)
+    spec = _model(_table(data, "vehicle"))
+    if spec is not None and spec.model == "quarter-3dof":
+        spec = None                 # the seed's model in the model keys: the seed's path
+    veh = _vehicle(_table(data, "vehicle")) if spec is None else _front_quarter(spec)
+    dampers, rears = _dampers_axles(data.get("damper"), base_dir, spec)
     road = _road(_table(data, "road"), base_dir)
+    tracks = _tracks(_table(data, "road"), spec, road)
+    if isinstance(road, TwoTrackRoad) and (spec is None or spec.model != "full"):
+        raise StudyError("road.profile: two tracks (columns left_m, right_m) are for "
+                         "vehicle.model = 'full'; give distance_m, elevation_m for one track")
     contact = _table(data, "vehicle").get("contact", "point")
+    if spec is not None and isinstance(road, tuple):
+        raise StudyError(f"road.event: road events run on the seed's 3-DOF model only, not on "
+                         f"vehicle.model = {spec.model!r} (yet)")
     if isinstance(road, tuple):         # [[road.event]] (ridelab.events), on a random road or none
         road = _event_road(road[0], contact, veh, dampers, road[1])
     elif contact != "point":
@@ -265,7 +297,9 @@ def _parse_plain(data: dict, base_dir) -> Study:
     if isinstance(road, MeasuredRoad) and method == "spectral":
         raise StudyError("run.method = 'spectral' needs a random road (road.class), not road.profile")
     study = Study(name, veh, tuple(dampers), road, speeds, tuple(seeds), method, step, run_in,
-                  str(data.get("description", "")), {}, base_dir)
+                  str(data.get("description", "")), {}, base_dir, model=spec,
+                  rear_dampers=tuple(rears) if any(r is not None for r in rears) else (),
+                  tracks=tracks)
     if isinstance(road, MeasuredRoad):
         _check_profile_length(study)
     return study.replace(source=resolved(study))
@@ -277,6 +311,7 @@ def _parse_grid(data: dict, base_dir) -> Study:
     plain, grid, case_t, pareto_t = grid_mod.split(data)
     base = _parse_plain(plain, base_dir)            # the base must be a valid study on its own
     spec = grid_mod.make_spec(plain, grid, case_t)
+    _one_model(plain, grid, spec)
     pareto = grid_mod.parse_pareto(pareto_t, base.speeds_kmh)
     source = dict(base.source)
     if grid:
@@ -296,10 +331,33 @@ def _parse_grid(data: dict, base_dir) -> Study:
     for cname, cover in spec.named:
         for path, v in cover.items():
             _check_one(plain, path, v, base_dir, f"case {cname!r}", base.speeds)
-    _check_corners(plain, spec, base, base_dir)
+    if base.model is None:      # a model study's cases are checked one by one as expanded
+        _check_corners(plain, spec, base, base_dir)
     first = _variant(spec, 0, base_dir).study
     return first.replace(name=base.name, description=base.description, grid=spec,
                          pareto=pareto, source=source)
+
+
+def _one_model(plain: dict, grid: dict, spec) -> None:
+    """Refuse a grid whose cases would not all run the same vertical model (issue 13): the
+    results per seat and axle of one study share one layout."""
+    vt = dict(_table(plain, "vehicle"))
+    kind = _model_kind(vt)
+    covers = [("grid", {p: v}) for p, vals in grid.items() for v in vals]
+    covers += [(f"case {name!r}", cover) for name, cover in spec.named]
+    for where, cover in covers:
+        for p in cover:
+            if p in ("vehicle.front", "vehicle.rear", "vehicle.seat"):
+                raise StudyError(f"{where}: {p!r} cannot vary over cases (axles and seats "
+                                 "are the study's layout: vary their numbers in one study "
+                                 "per layout)")
+        over = {p.split(".", 1)[1]: v for p, v in cover.items()
+                if p in ("vehicle.model", "vehicle.preset")}
+        if over and _model_kind({**vt, **over}) != kind:
+            raise StudyError(f"{where}: vehicle.model {_model_kind({**vt, **over})!r} differs "
+                             f"from the study's {kind!r}: one grid runs one vehicle model (its "
+                             "results per seat and axle share one layout); run one study per "
+                             "model")
 
 
 def _variant(spec, i: int, base_dir):
@@ -319,7 +377,9 @@ def _check_one(plain: dict, path: str, value, base_dir, where: str, speeds) -> N
     table = path.split(".")[0]
     try:
         if table == "vehicle":
-            _vehicle(_table(vdata, "vehicle"))
+            spec = _model(_table(vdata, "vehicle"))
+            if spec is None or spec.model == "quarter-3dof":
+                _vehicle(_table(vdata, "vehicle"))
         elif table == "road":
             road = _road(_table(vdata, "road"), base_dir)
             if isinstance(road, RoadSpec):
@@ -433,9 +493,10 @@ def validate(study: Study) -> None:
         raise StudyError(f"name = {s.name!r}: must be a non-empty string")
     if not isinstance(s.vehicle, Vehicle):
         raise StudyError(f"vehicle = {s.vehicle!r}: must be a ridelab.Vehicle")
-    for k, v in s.vehicle.as_dict().items():
-        check(f"vehicle.{k}", v)
-    schema.check_modes(s.vehicle)
+    if s.model is None:
+        for k, v in s.vehicle.as_dict().items():
+            check(f"vehicle.{k}", v)
+        schema.check_modes(s.vehicle)
     dampers = s.dampers
     if (not isinstance(dampers, tuple) or not dampers
             or not all(isinstance(d, damper_mod.PiecewiseLinearDamper) for d in dampers)):
@@ -490,7 +551,10 @@ def validate(study: Study) -> None:
     semi = [d for d in dampers if semiactive.is_semiactive(d)]
     if s.method == "spectral" and semiactive.spectral_refusal(dampers):
         raise StudyError(semiactive.spectral_refusal(dampers))
-    rates = [schema.check_rate(s.vehicle, d) for d in dampers]
+    if s.model is not None:
+        rates = _api_model(s)
+    else:
+        rates = [schema.check_rate(s.vehicle, d) for d in dampers]
     if s.step is not None:
         h = check("solver.step_s", s.step, "step (solver.step_s)")
         for d, rate in zip(dampers, rates):
@@ -500,6 +564,50 @@ def validate(study: Study) -> None:
                 raise StudyError(f"step (solver.step_s) = {h:g} s: must be at most "
                                  f"{schema.RK4_STABLE * d.tau / 2:.3g} s with damper {d.name!r} "
                                  f"(actuator lag tau_s = {d.tau:g} s), or \"auto\"")
+
+
+def _api_model(s: Study) -> list[float]:
+    """The checks of a model study (issue 13); the rate bound of each damper's model."""
+    spec = s.model
+    if not isinstance(spec, models_mod.VehicleSpec) or spec.model == "quarter-3dof":
+        raise StudyError(f"model = {spec!r}: must be a ridelab.models.VehicleSpec of model "
+                         "'quarter-2dof', 'pitch-plane' or 'full' (the seed's 3-DOF model is "
+                         "Study.vehicle)")
+    for k in ("m_s", "i_y", "a_m", "b_m", "i_x", "track_m"):
+        v = getattr(spec, k)
+        if v or k == "m_s":
+            check(f"vehicle.{k}", v)
+    for nm, ax in (("front", spec.front), ("rear", spec.rear)):
+        if ax is not None:
+            for k in ("m_u", "k_s", "k_t", "c_t"):
+                check(f"vehicle.{k}", getattr(ax, k), f"vehicle.{nm}.{k}")
+    for i, st in enumerate(spec.seats):
+        for k in ("m_d", "k_d", "c_d"):
+            check(f"vehicle.{k}", getattr(st, k), f"vehicle.seat[{i}].{k}")
+        check("vehicle.seat.x_m", st.x_m, f"vehicle.seat[{i}].x_m")
+        check("vehicle.seat.y_m", st.y_m, f"vehicle.seat[{i}].y_m")
+    rears = s.rear_dampers
+    if rears and (not isinstance(rears, tuple) or len(rears) != len(s.dampers) or not all(
+            r is None or isinstance(r, damper_mod.PiecewiseLinearDamper) for r in rears)):
+        raise StudyError(f"rear_dampers = {rears!r}: must be empty or one law (or None) per "
+                         "damper")
+    if rears and spec.rear is None:
+        raise StudyError(f"rear_dampers: model {spec.model!r} has one axle")
+    if s.tracks not in TRACKS:
+        raise StudyError(f"tracks (road.tracks) = {s.tracks!r}: must be one of "
+                         f"{', '.join(TRACKS)}")
+    rates = []
+    for j, d in enumerate(s.dampers):
+        rear = rears[j] if rears else None
+        for law in (d, rear):
+            if law is None:
+                continue
+            if semiactive.is_semiactive(law):
+                raise StudyError(f"damper {law.name!r}: semi-active dampers run on the seed's "
+                                 f"3-DOF model only, not on model {spec.model!r}")
+            _api_damper(law)
+        rates.append(schema.check_model(spec.build(d, rear), f"vehicle (damper {d.name!r})"))
+    return rates
 
 
 def _road_checks(road: RoadSpec, speeds: np.ndarray) -> None:
@@ -580,9 +688,13 @@ def _api_profile(r: MeasuredRoad) -> None:
                          f"must be {rs.text()} (the smallest spacing sets the RK4 step; "
                          "resample the profile)")
     re_ = schema.RANGES["road.profile_elevation_m"]
-    e = np.asarray(r.elevation, float)
-    if not (re_.lo <= e.min() and e.max() <= re_.hi):
-        raise StudyError(f"{where}: elevation_m must lie {re_.text()}")
+    for col, arr in (("left_m" if isinstance(r, TwoTrackRoad) else "elevation_m", r.elevation),
+                     ("right_m", getattr(r, "right", None))):
+        if arr is None:
+            continue
+        e = np.asarray(arr, float)
+        if not (re_.lo <= e.min() and e.max() <= re_.hi):
+            raise StudyError(f"{where}: {col} must lie {re_.text()}")
     check("road.length_m", r.length, f"{where}: length")
 
 
@@ -617,6 +729,15 @@ def _ranged(t: dict, key: str, field_: str, where: str, default=None) -> float:
 
 def _vehicle(t: dict) -> Vehicle:
     _keys(t, _VEHICLE, "vehicle")
+    spec = _model(t)
+    if spec is not None:
+        if spec.model != "quarter-3dof":
+            raise StudyError(f"vehicle.model = {spec.model!r}: not the seed's 3-DOF model")
+        seat = spec.seats[0]
+        veh = Vehicle(m_u=spec.front.m_u, m_s=spec.m_s, m_d=seat.m_d, k_t=spec.front.k_t,
+                      c_t=spec.front.c_t, k_s=spec.front.k_s, k_d=seat.k_d, c_d=seat.c_d)
+        schema.check_modes(veh)
+        return veh
     preset = t.get("preset", "bus-table1")
     if not isinstance(preset, str) or preset not in PRESETS:
         raise StudyError(f"vehicle.preset = {preset!r}: must be one of {', '.join(PRESETS)}")
@@ -630,35 +751,261 @@ def _vehicle(t: dict) -> Vehicle:
 
 
 def _dampers(lst, base_dir) -> list:
+    """The ``[[damper]]`` tables of a seed-model study (one law each)."""
+    return _dampers_axles(lst, base_dir, None)[0]
+
+
+def _dampers_axles(lst, base_dir, spec) -> tuple[list, list]:
+    """The ``[[damper]]`` tables: one law each, or per axle (``front = {...}``, ``rear = {...}``,
+    multi-axle models only).
+
+    Returns the laws (the front one of a per-axle damper, named by the damper) and, aligned
+    with them, the rear laws (None: the one law serves every axle)."""
     if lst is None:
         raise StudyError("study: no [[damper]] given (need at least one)")
     if not isinstance(lst, list) or not lst or not all(isinstance(d, dict) for d in lst):
         raise StudyError("damper: must be one or more [[damper]] tables")
-    out = []
+    out, rears = [], []
     names = set()
+    multi = spec is not None and spec.rear is not None
     for i, d in enumerate(lst):
         where = f"damper[{i}]"
-        kind = d.get("type")
-        if not isinstance(kind, str) or kind not in _DAMPER:
-            raise StudyError(f"{where}.type = {kind!r}: must be one of {', '.join(_DAMPER)}")
-        _keys(d, _DAMPER[kind], where)
-        name = _str(d, "name", kind, where)
-        where = f"damper {name!r}"
+        if "front" in d or "rear" in d:          # per axle (issue 13)
+            _keys(d, {"name", "front", "rear"}, where)
+            if not multi:
+                what = "the seed's 3-DOF model" if spec is None else f"model {spec.model!r}"
+                raise StudyError(f"{where}: front/rear laws need a model with two axles "
+                                 f"(vehicle.model 'pitch-plane' or 'full'), not {what}")
+            name = _str(d, "name", "", where)
+            where = f"damper {name!r}"
+            laws = []
+            for axle in ("front", "rear"):
+                sub = d.get(axle)
+                if not isinstance(sub, dict):
+                    raise StudyError(f"{where}.{axle}: missing or not a table (give both "
+                                     "front = {type = ..., ...} and rear = {...})")
+                laws.append(_law(sub, name, f"{where}.{axle}", base_dir, spec))
+            front, rear = laws
+        else:
+            kind = d.get("type")
+            if not isinstance(kind, str) or kind not in _DAMPER:
+                raise StudyError(f"{where}.type = {kind!r}: must be one of {', '.join(_DAMPER)}"
+                                 + (" (or front = {...} and rear = {...} per axle)"
+                                    if multi else ""))
+            name = _str(d, "name", kind, where)
+            where = f"damper {name!r}"
+            front, rear = _law(d, name, where, base_dir, spec), None
         if name in names:
             raise StudyError(f"{where}: damper names must be distinct")
         names.add(name)
-        if kind == "linear":
-            out.append(damper_mod.linear(_ranged(d, "c_s0", "damper.c_s0", where), name))
-        elif kind == "two-stage":
-            vals = {k: _ranged(d, k, f"damper.{k}", where) for k in
-                    ("c_s0", "beta", "alpha_c", "alpha_r", "gamma_c", "gamma_r")}
-            out.append(damper_mod.two_stage(name=name, **vals))
-        elif kind in semiactive.KINDS:
-            out.append(_semiactive(d, kind, name, where))
+        out.append(front)
+        rears.append(rear)
+    return out, rears
+
+
+def _law(d: dict, name: str, where: str, base_dir, spec):
+    """One damper law from its table (``type`` and its keys)."""
+    kind = d.get("type")
+    if not isinstance(kind, str) or kind not in _DAMPER:
+        raise StudyError(f"{where}.type = {kind!r}: must be one of {', '.join(_DAMPER)}")
+    _keys(d, _DAMPER[kind], where)
+    if spec is not None and kind in semiactive.KINDS:
+        raise StudyError(f"{where}.type = {kind!r}: semi-active dampers run on the seed's 3-DOF "
+                         f"model only, not on vehicle.model = {spec.model!r} (use linear, "
+                         "two-stage or table)")
+    if kind == "linear":
+        return damper_mod.linear(_ranged(d, "c_s0", "damper.c_s0", where), name)
+    if kind == "two-stage":
+        vals = {k: _ranged(d, k, f"damper.{k}", where) for k in
+                ("c_s0", "beta", "alpha_c", "alpha_r", "gamma_c", "gamma_r")}
+        return damper_mod.two_stage(name=name, **vals)
+    if kind in semiactive.KINDS:
+        return _semiactive(d, kind, name, where)
+    f = _str(d, "file", "", where)
+    return _curve(_resolve(f, base_dir), name, where)
+
+
+#: Vehicle presets of the multi-axle models (ridelab.models.bus_preset), by name.
+MODEL_PRESETS = {"bus-gmc": "empty", "bus-gmc-laden": "laden"}
+#: Seed (3-DOF) keys of [vehicle] that a multi-axle model takes per axle or per seat.
+_SEED_AXLE_KEYS = ("m_u", "k_s", "k_t", "c_t")
+_SEED_SEAT_KEYS = ("m_d", "k_d", "c_d")
+_MODEL_KEYS = ("i_y", "a_m", "b_m", "i_x", "track_m", "front", "rear", "seat")
+
+
+def _model_kind(t: dict):
+    """The model a ``[vehicle]`` table asks for (without checking its values)."""
+    model = t.get("model")
+    if model is not None:
+        return model
+    return "pitch-plane" if t.get("preset") in MODEL_PRESETS else "quarter-3dof"
+
+
+def _model(t: dict):
+    """The model of ``[vehicle]`` (issue 13) as a :class:`ridelab.models.VehicleSpec`, or None
+    for the seed's 3-DOF model (``model`` absent or ``"quarter-3dof"`` in the seed's keys)."""
+    _keys(t, _VEHICLE, "vehicle")
+    model = t.get("model")
+    if model is not None and model not in models_mod.MODELS:
+        raise StudyError(f"vehicle.model = {model!r}: must be one of {', '.join(models_mod.MODELS)}")
+    preset = t.get("preset")
+    if preset is not None and (not isinstance(preset, str)
+                               or (preset not in PRESETS and preset not in MODEL_PRESETS)):
+        raise StudyError(f"vehicle.preset = {preset!r}: must be one of "
+                         f"{', '.join([*PRESETS, *MODEL_PRESETS])}")
+    kind = _model_kind(t)
+    base = None
+    if preset in MODEL_PRESETS:
+        if kind not in ("pitch-plane", "full"):
+            raise StudyError(f"vehicle.preset = {preset!r} is a bus for model 'pitch-plane' or "
+                             f"'full', not vehicle.model = {kind!r}")
+        base = models_mod.bus_preset(kind, MODEL_PRESETS[preset])
+    elif preset is not None and kind != "quarter-3dof":
+        raise StudyError(f"vehicle.preset = {preset!r} is the seed's 3-DOF quarter model: for "
+                         f"vehicle.model = {kind!r} use preset 'bus-gmc' or give every value")
+    spec_form = any(k in t for k in _MODEL_KEYS)
+    if kind == "quarter-3dof" and not spec_form:
+        return None                               # the seed's keys, the seed's path
+    two = kind in ("pitch-plane", "full")
+    for k in _SEED_AXLE_KEYS + _SEED_SEAT_KEYS:
+        if k in t:
+            place = ("per axle in [vehicle.front]" + (" and [vehicle.rear]" if two else "")
+                     if k in _SEED_AXLE_KEYS else "per seat in [[vehicle.seat]]")
+            raise StudyError(f"vehicle.{k}: with vehicle.model = {kind!r} give it {place}")
+    allowed = {"m_s", "front"} | ({"rear", "i_y", "a_m", "b_m"} if two else set()) \
+        | ({"i_x", "track_m"} if kind == "full" else set()) \
+        | ({"seat"} if kind != "quarter-2dof" else set())
+    for k in _MODEL_KEYS:
+        if k in t and k not in allowed:
+            raise StudyError(f"vehicle.{k}: not a key of vehicle.model = {kind!r} (its keys: "
+                             f"{', '.join(sorted(allowed))})")
+    need = (f"model {kind!r} needs m_s, " + ("i_y, a_m, b_m, " if two else "")
+            + ("i_x, track_m, " if kind == "full" else "") + "[vehicle.front]"
+            + (" and [vehicle.rear]" if two else "")
+            + (" and [[vehicle.seat]]" if kind != "quarter-2dof" else "")
+            + ("; or preset = 'bus-gmc'" if two else ""))
+
+    def num(key, field_):
+        if key in t:
+            return check(field_, t[key], f"vehicle.{key}")
+        if base is None:
+            raise StudyError(f"vehicle.{key}: missing ({need})")
+        return getattr(base, key)
+
+    vals = {"m_s": num("m_s", "vehicle.m_s")}
+    if two:
+        for k in ("i_y", "a_m", "b_m"):
+            vals[k] = num(k, f"vehicle.{k}")
+    full = kind == "full"
+    front = _axle(t, "front", base.front if base else None, need, full)
+    rear = _axle(t, "rear", base.rear if base else None, need, full) if two else None
+    if full:
+        vals["i_x"] = num("i_x", "vehicle.i_x")
+        if "track_m" in t:
+            vals["track_m"] = check("vehicle.track_m", t["track_m"], "vehicle.track_m")
+        elif front.track_m is None or rear.track_m is None:
+            if base is None or not base.track_m:
+                raise StudyError(f"vehicle.track_m: missing ({need}; or track_m in both "
+                                 "[vehicle.front] and [vehicle.rear])")
+            vals["track_m"] = base.track_m
+    seats = _seats(t, base.seats if base else None, kind, need)
+    try:
+        return models_mod.VehicleSpec(kind, front=front, rear=rear, seats=seats,
+                                      source=base.source if base else "study file", **vals)
+    except ValueError as e:
+        raise StudyError(str(e)) from None
+
+
+def _axle(t: dict, which: str, base, need: str, full: bool):
+    where = f"vehicle.{which}"
+    a = t.get(which)
+    if a is None:
+        if base is None:
+            raise StudyError(f"{where}: missing ({need})")
+        return base if full else dataclasses.replace(base, track_m=None)
+    if not isinstance(a, dict):
+        raise StudyError(f"[{where}] must be a table (m_u, k_s, k_t, c_t)")
+    _keys(a, schema.AXLE if full else schema.AXLE - {"track_m"}, where)
+    vals = {}
+    for k in ("m_u", "k_s", "k_t", "c_t"):
+        if k in a:
+            vals[k] = check(f"vehicle.{k}", a[k], f"{where}.{k}")
+        elif base is not None:
+            vals[k] = getattr(base, k)
+        elif k == "c_t":
+            vals[k] = 0.0
         else:
-            f = _str(d, "file", "", where)
-            out.append(_curve(_resolve(f, base_dir), name, where))
-    return out
+            raise StudyError(f"{where}.{k}: missing (an axle needs m_u, k_s, k_t; c_t "
+                             "defaults to 0)")
+    if full:
+        vals["track_m"] = (check("vehicle.track_m", a["track_m"], f"{where}.track_m")
+                           if "track_m" in a else (base.track_m if base is not None else None))
+    return models_mod.Axle(**vals)
+
+
+def _seats(t: dict, base, kind: str, need: str) -> tuple:
+    lst = t.get("seat")
+    if lst is None:
+        if kind == "quarter-2dof":
+            return ()
+        if base is None:
+            raise StudyError(f"vehicle.seat: missing ({need})")
+        return base
+    if not isinstance(lst, list) or not lst or not all(isinstance(x, dict) for x in lst):
+        raise StudyError("vehicle.seat: must be one or more [[vehicle.seat]] tables")
+    if kind == "quarter-3dof" and len(lst) != 1:
+        raise StudyError(f"vehicle.seat: model 'quarter-3dof' has exactly one seat, got {len(lst)}")
+    out = []
+    for i, x in enumerate(lst):
+        where = f"vehicle.seat[{i}]"
+        allowed = schema.SEAT - ({"y_m"} if kind != "full" else set()) \
+            - ({"x_m"} if kind.startswith("quarter") else set())
+        _keys(x, allowed, where)
+        nm = x.get("name", "driver" if i == 0 else f"seat{i + 1}")
+        if not (isinstance(nm, str) and nm.isidentifier()):
+            raise StudyError(f"{where}.name = {nm!r}: must be a name of letters, digits and _ "
+                             "(it names result columns)")
+        vals = {}
+        for k in ("m_d", "k_d", "c_d"):
+            if k not in x:
+                raise StudyError(f"{where}.{k}: missing (a seat needs m_d, k_d, c_d"
+                                 + (", x_m" if not kind.startswith("quarter") else "") + ")")
+            vals[k] = check(f"vehicle.{k}", x[k], f"{where}.{k}")
+        if not kind.startswith("quarter"):
+            if "x_m" not in x:
+                raise StudyError(f"{where}.x_m: missing (the seat's position ahead of the "
+                                 "centre of gravity, m)")
+            vals["x_m"] = check("vehicle.seat.x_m", x["x_m"], f"{where}.x_m")
+        if "y_m" in x:
+            vals["y_m"] = check("vehicle.seat.y_m", x["y_m"], f"{where}.y_m")
+        out.append(models_mod.Seat(nm, **vals))
+    return tuple(out)
+
+
+def _front_quarter(spec):
+    """The seed-model :class:`Vehicle` of a model's front quarter (for the cost estimate)."""
+    f = spec.front
+    share = spec.b_m / spec.wheelbase if spec.rear is not None else 1.0
+    seat = spec.seats[0] if spec.seats else None
+    return Vehicle(m_u=f.m_u, m_s=spec.m_s * share, m_d=seat.m_d if seat else 1.0, k_t=f.k_t,
+                   c_t=f.c_t, k_s=f.k_s, k_d=seat.k_d if seat else 1e3,
+                   c_d=seat.c_d if seat else 0.0)
+
+
+def _tracks(t: dict, spec, road) -> str:
+    """``road.tracks``: the cross-track coherence of a ``"full"`` model's wheels."""
+    if "tracks" not in t:
+        return "isotropic"
+    tr = t["tracks"]
+    if spec is None or spec.model != "full":
+        raise StudyError("road.tracks: only for vehicle.model = 'full' (the other models have "
+                         "one track)")
+    if tr not in TRACKS:
+        raise StudyError(f"road.tracks = {tr!r}: must be one of {', '.join(TRACKS)}")
+    if isinstance(road, MeasuredRoad):
+        raise StudyError("road.tracks: a measured road gives its tracks itself (road.profile "
+                         "with columns distance_m, left_m, right_m)")
+    return tr
 
 
 def _semiactive(d: dict, kind: str, name: str, where: str):
@@ -708,10 +1055,18 @@ def _curve(path: pathlib.Path, name: str, where: str):
 
 
 def _profile(path: pathlib.Path) -> MeasuredRoad:
-    """A measured road profile (as :func:`ridelab.road.read_profile`), read with a row limit."""
-    from .tables import read_columns
+    """A measured road profile (as :func:`ridelab.road.read_profile`), read with a row limit;
+    with columns ``left_m, right_m`` instead of ``elevation_m``, a two-track road
+    (:class:`ridelab.tracks.TwoTrackRoad`, for the ``"full"`` model)."""
+    from .tables import read_columns, read_table
 
     try:
+        names, _ = read_table(path, schema.MAX_PROFILE_POINTS)
+        if "left_m" in names and "elevation_m" not in names:
+            cols = read_columns(path, ["distance_m", "left_m", "right_m"],
+                                max_rows=schema.MAX_PROFILE_POINTS)
+            return TwoTrackRoad(cols["distance_m"], cols["left_m"], str(path),
+                                right=cols["right_m"])
         cols = read_columns(path, ["distance_m", "elevation_m"],
                             max_rows=schema.MAX_PROFILE_POINTS)
         return MeasuredRoad(cols["distance_m"], cols["elevation_m"], str(path))
@@ -947,15 +1302,24 @@ def resolved(study: Study) -> dict:
         ``run`` and ``solver`` (``step_s``, ``run_in_s`` in s or ``"auto"``).
     """
     out: dict = {"name": study.name, "description": study.description}
-    out["vehicle"] = study.vehicle.as_dict()
-    dl = []
-    for d in study.dampers:
-        entry = {"name": d.name, "type": d.kind}
+    out["vehicle"] = (study.vehicle.as_dict() if study.model is None
+                      else _model_record(study.model))
+
+    def law(d):
+        entry = {"type": d.kind}
         if d.kind == "table":
             entry["file"] = d.params.get("source", "")
         else:
             entry.update({k: v for k, v in d.params.items()})
-        dl.append(entry)
+        return entry
+
+    dl = []
+    for j, d in enumerate(study.dampers):
+        rear = study.rear_dampers[j] if study.rear_dampers else None
+        if rear is None:
+            dl.append({"name": d.name, **law(d)})
+        else:
+            dl.append({"name": d.name, "front": law(d), "rear": law(rear)})
     out["damper"] = dl
     r = study.road
     if isinstance(r, MeasuredRoad):
@@ -967,6 +1331,8 @@ def resolved(study: Study) -> dict:
             out["road"] = {**_random_record(r.base), "random": True, "event": r.record()}
     else:
         out["road"] = _random_record(r)
+    if study.model is not None and study.model.model == "full" and not isinstance(r, MeasuredRoad):
+        out["road"]["tracks"] = study.tracks
     out["speeds"] = {"list_kmh": [float(round(v, 9)) for v in study.speeds_kmh]}
     out["run"] = {"seeds": list(study.seeds), "method": study.method}
     out["solver"] = {"step_s": "auto" if study.step is None else study.step,
@@ -974,6 +1340,35 @@ def resolved(study: Study) -> dict:
     return out
 
 
+
+
+def _model_record(spec) -> dict:
+    """``[vehicle]`` of a model study, every value written out (issue 13's keys)."""
+    out = {"model": spec.model, "m_s": spec.m_s}
+    if spec.rear is not None:
+        out.update(i_y=spec.i_y, a_m=spec.a_m, b_m=spec.b_m)
+    if spec.model == "full":
+        out["i_x"] = spec.i_x
+        if spec.track_m:
+            out["track_m"] = spec.track_m
+    for nm, ax in (("front", spec.front), ("rear", spec.rear)):
+        if ax is None:
+            continue
+        a = {"m_u": ax.m_u, "k_s": ax.k_s, "k_t": ax.k_t, "c_t": ax.c_t}
+        if spec.model == "full" and ax.track_m is not None:
+            a["track_m"] = ax.track_m
+        out[nm] = a
+    if spec.seats:
+        seats = []
+        for st in spec.seats:
+            e = {"name": st.name, "m_d": st.m_d, "k_d": st.k_d, "c_d": st.c_d}
+            if not spec.model.startswith("quarter"):
+                e["x_m"] = st.x_m
+            if spec.model == "full":
+                e["y_m"] = st.y_m
+            seats.append(e)
+        out["seat"] = seats
+    return out
 
 
 def _random_record(r: RoadSpec) -> dict:
