@@ -1,0 +1,570 @@
+"""Time-domain simulation of every lumped vertical model: the driver of the compiled RK4 kernel.
+
+:func:`simulate` integrates ``W`` lanes of one topology (``"quarter-3dof"``,
+``"quarter-2dof"``, ``"pitch-plane"`` or ``"full"`` of :mod:`ridelab.models`, with the
+same seat and station counts) by the fixed-step RK4 of the seed paper's Myrungekutta.m
+on a shared time grid, in force form (the equations of the :mod:`ridelab.models` module
+notes, eq. (1)-(2) of the seed paper for the quarter-3dof model), with one road row per
+wheel input, the ISO 2631-1 Wk weighting of every seat's acceleration (the seed engine's
+digital filter, :func:`ridelab.iso2631.digital_sos`) and the metrics accumulated as it
+runs; :func:`metrics` finishes them (r.m.s., VDV of ISO 2631-1 eq. (8), crest factor,
+peaks, tyre lift-off).  :func:`steady_state` is the exact steady state of a linear
+model on sums of sines, to start a random-road run without a transient (as
+``ridelab.engine`` does for the seed model).
+
+Nonlinear options per lane (issue 14, :class:`Nonlinear`): a unilateral tyre (the tyre
+load ``max(W_i + dynamic, 0)``) and bump/rebound stops (:class:`Stop`).  With the options
+off the arithmetic is the linear-spring model's.
+
+Coordinates are those of :mod:`ridelab.models` (static equilibrium, positive up, ``q =
+(x_u per station, body dofs, x_d per seat)``); suspension deflection ``d_i = z_b(x_i, y_i)
+- x_ui`` (> 0 in extension, as :meth:`ridelab.models.LumpedModel.deflection_row` and the
+seed's ``x_s - x_u``); travel counted positive in compression is ``-d_i``.
+
+numba is imported only when a simulation runs (importing it costs 0.3 s).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .models import LumpedModel
+from .vehicle import G
+
+#: Body degrees of freedom per model.
+N_BODY = {"quarter-3dof": 1, "quarter-2dof": 1, "pitch-plane": 2, "full": 3}
+
+
+@dataclass(frozen=True)
+class Stop:
+    """Bump and rebound stops of one wheel station (issue 14): a piecewise-linear spring.
+
+    Beyond the free travel the stop adds ``k (travel - clearance)`` plus ``c`` times the
+    travel rate, never a pulling force (a stop in contact can only push).
+
+    Parameters
+    ----------
+    bump_m : float
+        Free travel in compression (suspension shortening) from static, m, >= 0;
+        ``inf``: no bump stop.
+    rebound_m : float
+        Free travel in extension from static, m, >= 0; ``inf``: no rebound stop.
+    k : float
+        Stop stiffness beyond the clearance, N/m, >= 0.
+    c : float
+        Stop damping while engaged, N s/m, >= 0.
+    """
+
+    bump_m: float
+    rebound_m: float
+    k: float
+    c: float = 0.0
+
+    def __post_init__(self):
+        for name in ("bump_m", "rebound_m", "k", "c"):
+            v = getattr(self, name)
+            try:
+                v = float(v)
+            except (TypeError, ValueError):
+                raise ValueError(f"stop.{name} = {v!r}: must be a number >= 0") from None
+            if not v >= 0 or (name in ("k", "c") and not math.isfinite(v)):
+                raise ValueError(f"stop.{name} = {getattr(self, name)!r}: must be a "
+                                 f"{'finite ' if name in ('k', 'c') else ''}number >= 0")
+            object.__setattr__(self, name, v)
+
+
+@dataclass(frozen=True)
+class Nonlinear:
+    """Nonlinear options of a lane; ``Nonlinear()`` (all off) is the linear-spring model.
+
+    Parameters
+    ----------
+    unilateral : bool
+        The tyre cannot pull: the total tyre load is ``max(W_i + dynamic, 0)``.
+    stops : tuple
+        ``()`` or one :class:`Stop` (or ``None``) per wheel station.
+    """
+
+    unilateral: bool = False
+    stops: tuple = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "stops", tuple(self.stops))
+        for s in self.stops:
+            if s is not None and not isinstance(s, Stop):
+                raise ValueError(f"nonlinear.stops: {s!r}: must be a Stop or None")
+
+    @property
+    def has_stops(self) -> bool:
+        """Whether any station has a stop."""
+        return any(s is not None for s in self.stops)
+
+
+@dataclass
+class MultiOut:
+    """Accumulators of :func:`simulate`, per lane (sums over the recorded steps).
+
+    Attributes
+    ----------
+    seat : dict of str to ndarray, each (W, n_seats)
+        ``aw2``, ``ad2``, ``as2`` (sums of squares of the Wk-weighted and unweighted seat
+        accelerations and of the body acceleration at the seat's point, (m/s^2)^2),
+        ``aw4`` (sum of ``a_w^4``), ``awmax``, ``admax``, ``asmax`` (peaks of the
+        absolute values, m/s^2).
+    station : dict of str to ndarray, each (W, n_stations)
+        ``sdd2`` (sum of ``d^2``, m^2), ``sddsum`` (sum of ``d``, m), ``sddmax`` (largest
+        compression ``-d``, >= 0, m), ``sddmin`` (largest extension as ``-d``, <= 0, m),
+        ``tdl2``, ``tdlmax`` (dynamic tyre load over the static load, squared and peak
+        absolute), ``tyre_min_n`` (smallest total tyre load, N), ``off_s`` (time with no
+        tyre load, s).
+    steps : ndarray of int, shape (W,)
+        Recorded steps.
+    fail : ndarray of bool, shape (W,)
+        Lanes that diverged (their other entries are meaningless).
+    state : ndarray, shape (W, 2 n_dof)
+        Final state ``(q, q')``.
+    filter_state : ndarray, shape (W, n_seats, S, 2)
+        Final Wk filter states.
+    hist : ndarray or None
+        ``(W, n_rec, n_cols)`` time history (NaN past a lane's end) when
+        ``history_every > 0``.
+    hist_columns : tuple of str
+        Column names of ``hist``.
+    """
+
+    seat: dict
+    station: dict
+    steps: np.ndarray
+    fail: np.ndarray
+    state: np.ndarray
+    filter_state: np.ndarray
+    hist: np.ndarray | None = None
+    hist_columns: tuple = field(default=())
+
+
+SEAT_ACC = ("aw2", "ad2", "as2", "aw4", "awmax", "admax", "asmax")
+STATION_ACC = ("sdd2", "sddmax", "sddmin", "sddsum", "tdl2", "tdlmax", "tyre_min_n", "off_s")
+
+
+def hist_columns(model: LumpedModel) -> tuple[str, ...]:
+    """Names of the time-history columns of :func:`simulate` for ``model``.
+
+    ``t_s`` (time from the lane's start, s), the coordinates ``q`` (m, rad) and their
+    rates, per seat ``a_d_<seat>``, ``a_w_<seat>`` (Wk), ``a_s_<seat>`` (body under the
+    seat, m/s^2), per station ``defl_<st>`` (``d``, m, > 0 in extension),
+    ``tyre_n_<st>`` (total tyre load, N) and ``road_<st>`` (m).
+
+    Parameters
+    ----------
+    model : LumpedModel
+        The model.
+    """
+    names = ["t_s"] + list(model.dof_names) + [f"v_{n}" for n in model.dof_names]
+    for s in model.seats:
+        names += [f"a_d_{s.name}", f"a_w_{s.name}", f"a_s_{s.name}"]
+    for st in model.stations:
+        names += [f"defl_{st.name}", f"tyre_n_{st.name}", f"road_{st.name}"]
+    return tuple(names)
+
+
+def input_offsets(model: LumpedModel) -> np.ndarray:
+    """Distance of each wheel input behind the frontmost station, m (``x_front - x_i`` >= 0).
+
+    The road row of station ``i`` is sampled at ``x - input_offsets(model)[i]`` (``x`` the
+    distance travelled by the front axle), so no wheelbase delay is rounded to a step.
+
+    Parameters
+    ----------
+    model : LumpedModel
+        The model.
+    """
+    x = np.array([s.x_m for s in model.stations])
+    return x.max() - x
+
+
+def static_loads(model: LumpedModel) -> np.ndarray:
+    """Static tyre load of each station, N, as the kernel uses it.
+
+    For the quarter models the exact total weight ``(m_s + m_u + m_d) g`` (the seed's
+    eq. (8) load, summed as :attr:`ridelab.vehicle.Vehicle.total_mass`); otherwise
+    :meth:`ridelab.models.LumpedModel.static_tyre_loads`.
+
+    Parameters
+    ----------
+    model : LumpedModel
+        The model.
+    """
+    if model.model.startswith("quarter"):
+        st = model.stations[0]
+        m = model.body.m_s + st.m_u
+        for s in model.seats:
+            m = m + s.m_d
+        return np.array([m * G])
+    return np.asarray(model.static_tyre_loads(), dtype=float)
+
+
+def _topology(models) -> tuple[str, int, int, int]:
+    m0 = models[0]
+    key = (m0.model, len(m0.stations), len(m0.seats))
+    for m in models[1:]:
+        if (m.model, len(m.stations), len(m.seats)) != key:
+            raise ValueError("multibody.simulate: every lane must have the same model, station "
+                             f"count and seat count; got {key} and "
+                             f"{(m.model, len(m.stations), len(m.seats))}")
+    return m0.model, N_BODY[m0.model], len(m0.stations), len(m0.seats)
+
+
+def pack(models, nonlinear=None) -> dict:
+    """Parameter arrays of the kernel for a batch of lanes (see :mod:`ridelab.kernel_multi`).
+
+    Parameters
+    ----------
+    models : list of LumpedModel
+        One per lane, of one topology.
+    nonlinear : list of Nonlinear, optional
+        Per lane (default: all off).
+
+    Returns
+    -------
+    dict
+        ``pst, s0, off, rb, rd, pb, pse, stops`` and the body dof count ``nb``.
+    """
+    from . import kernel_multi as KM
+
+    _, nb, nst, nse = _topology(models)
+    W = len(models)
+    nonlinear = [Nonlinear()] * W if nonlinear is None else list(nonlinear)
+    if len(nonlinear) != W:
+        raise ValueError(f"multibody.simulate: nonlinear has {len(nonlinear)} entries for {W} lanes")
+    R = max(1, max(len(st.damper.breakpoints) for m in models for st in m.stations))
+    pst = np.zeros((W, nst, KM.N_ST))
+    s0 = np.zeros((W, nst))
+    off = np.zeros((W, nst))
+    rb = np.zeros((W, nst, R))
+    rd = np.zeros((W, nst, R))
+    pb = np.ones((W, 3))
+    pse = np.zeros((W, nse, KM.N_SE))
+    stops = np.zeros(W, dtype=np.int64)
+    for l, (m, nl) in enumerate(zip(models, nonlinear)):
+        if nl.stops and len(nl.stops) != nst:
+            raise ValueError(f"nonlinear.stops: {len(nl.stops)} entries for {nst} stations")
+        Wst = static_loads(m)
+        for i, st in enumerate(m.stations):
+            a, b, d, o = st.damper.ramps()
+            sh = float(st.share)
+            s0[l, i], off[l, i] = sh * a, sh * o
+            rb[l, i, :b.size] = b
+            rd[l, i, :b.size] = sh * d
+            p = pst[l, i]
+            p[KM.ST_IMU] = 1.0 / st.m_u
+            p[KM.ST_KS], p[KM.ST_KT], p[KM.ST_CT] = st.k_s, st.k_t, st.c_t
+            p[KM.ST_X], p[KM.ST_Y] = st.x_m, st.y_m
+            p[KM.ST_W] = Wst[i]
+            p[KM.ST_IW] = 1.0 / Wst[i]
+            p[KM.ST_CAP] = Wst[i] if nl.unilateral else np.inf
+            stop = nl.stops[i] if nl.stops else None
+            if stop is None:
+                p[KM.ST_CB] = p[KM.ST_CR] = np.inf
+            else:
+                p[KM.ST_CB], p[KM.ST_CR] = stop.bump_m, stop.rebound_m
+                p[KM.ST_KSTOP], p[KM.ST_CSTOP] = stop.k, stop.c
+        stops[l] = 1 if nl.has_stops else 0
+        pb[l, :nb] = [1.0 / x for x in m.body.masses()]
+        for s, seat in enumerate(m.seats):
+            pse[l, s] = (1.0 / seat.m_d, seat.k_d, seat.c_d, seat.x_m, seat.y_m)
+    return dict(nb=nb, pst=pst, s0=s0, off=off, rb=rb, rd=rd, pb=pb, pse=pse, stops=stops)
+
+
+def _lane_ints(x, W, name):
+    a = np.broadcast_to(np.asarray(x, dtype=np.int64), (W,)).copy()
+    if np.any(a < 0):
+        raise ValueError(f"multibody.simulate: {name} must be >= 0")
+    return a
+
+
+def simulate(models, y, yd, h, n_steps, n_run_in, *, rows, x0=None, z0=None, nonlinear=None,
+             history_every=0, offset=None, sos=None, kernel="auto") -> MultiOut:
+    """Run ``W`` lanes of one topology on a shared time grid (module notes).
+
+    Parameters
+    ----------
+    models : list of LumpedModel
+        One per lane, all of the same model kind, station and seat count (parameters and
+        per-station damper laws may differ; a station's law is its
+        :class:`ridelab.damper.PiecewiseLinearDamper` times ``Station.share``).
+    y, yd : ndarray, shape (n_rows, >= offset + 2 n_steps + 1)
+        Road elevation (m) and its time derivative (m/s) at half steps (column ``2k``
+        at ``t_k``, ``2k+1`` at ``t_k + h/2``), one row per wheel input, each sampled at
+        its own station's position (:func:`input_offsets`).
+    h : float
+        RK4 step, s.
+    n_steps, n_run_in : int or ndarray of int, shape (W,)
+        Total steps of each lane and the first steps not recorded in the metrics.
+    rows : ndarray of int, shape (W, n_inputs)
+        The row of ``y``/``yd`` each station of each lane drives on.
+    x0 : ndarray, shape (W, 2 n_dof), optional
+        Initial state ``(q, q')`` (default zeros: static equilibrium at rest).
+    z0 : ndarray, shape (W, n_seats, S, 2), optional
+        Initial Wk filter states (transposed direct form II; default zeros).
+    nonlinear : list of Nonlinear, optional
+        Per lane (default: all off, the linear-spring model).
+    history_every : int
+        0: no time history; else store one every this many recorded steps.
+    offset : int or ndarray of int, shape (W,), optional
+        Half steps of the road rows skipped before each lane's first step (default 0):
+        lanes of different run-ins can end together on the same samples (as
+        :func:`ridelab.kernel.rk4_batch`).
+    sos : ndarray, shape (S, 6), optional
+        Seat weighting (default ``iso2631.digital_sos("Wk", 1 / h)``, the seed engine's).
+    kernel : str
+        ``"auto"`` (the fastest applicable), ``"reference"``
+        (:func:`ridelab.kernel_multi.rk4_multi`) or ``"lanes"`` (the generated SIMD
+        kernel, :mod:`ridelab._kernel_multi`; falls back to the reference where no variant
+        applies).
+
+    Returns
+    -------
+    MultiOut
+        The accumulators (see :class:`MultiOut`; finish them with :func:`metrics`).
+    """
+    from . import iso2631
+    from . import kernel_multi as KM
+
+    models = list(models)
+    if not models:
+        raise ValueError("multibody.simulate: no lanes")
+    W = len(models)
+    prm = pack(models, nonlinear)
+    nb = prm["nb"]
+    m0 = models[0]
+    n = m0.n_dof
+    nst, nse = len(m0.stations), len(m0.seats)
+    h = float(h)
+    if not (math.isfinite(h) and h > 0):
+        raise ValueError(f"multibody.simulate: h = {h!r}: must be a step > 0 s")
+    n_steps = _lane_ints(n_steps, W, "n_steps")
+    n_run_in = _lane_ints(n_run_in, W, "n_run_in")
+    offset = _lane_ints(0 if offset is None else offset, W, "offset")
+    y = np.ascontiguousarray(np.atleast_2d(np.asarray(y, dtype=float)))
+    yd = np.ascontiguousarray(np.atleast_2d(np.asarray(yd, dtype=float)))
+    if y.shape != yd.shape:
+        raise ValueError("multibody.simulate: y and yd must have the same shape")
+    rows = np.ascontiguousarray(np.broadcast_to(np.asarray(rows, dtype=np.int64), (W, nst)))
+    if rows.size and (rows.min() < 0 or rows.max() >= y.shape[0]):
+        raise ValueError(f"multibody.simulate: rows must index the {y.shape[0]} road rows")
+    need = int(np.max(offset + 2 * n_steps + 1))
+    if y.shape[1] < need:
+        raise ValueError(f"multibody.simulate: the road rows have {y.shape[1]} samples, "
+                         f"{need} needed (2 n_steps + 1 half steps past the offset)")
+    if sos is None:
+        sos = iso2631.digital_sos("Wk", 1.0 / h)
+    sos = np.ascontiguousarray(sos, dtype=float)
+    S = sos.shape[0]
+    u = np.zeros((W, 2 * n)) if x0 is None else np.array(x0, dtype=float).reshape(W, 2 * n)
+    zf = np.zeros((W, nse, S, 2)) if z0 is None else np.array(z0, dtype=float).reshape(W, nse, S, 2)
+    acc_se = np.zeros((W, nse, KM.N_AS))
+    acc_st = np.zeros((W, nst, KM.N_AT))
+    acc_st[:, :, KM.AT_TYMIN] = np.inf
+    done = np.zeros(W, dtype=np.int64)
+    fail = np.zeros(W, dtype=np.int64)
+    cols = hist_columns(m0)
+    every = max(1, int(history_every))
+    if history_every:
+        n_hist = int(np.max(np.maximum(n_steps - n_run_in, 0))) // every + 1
+        hist = np.full((W, n_hist, len(cols)), np.nan)
+    else:
+        hist = np.zeros((W, 0, len(cols)))
+    if kernel not in ("auto", "reference", "lanes"):
+        raise ValueError(f"multibody.simulate: kernel = {kernel!r}: must be auto, reference or lanes")
+    todo = np.ones(W, dtype=bool)
+    if kernel != "reference" and not history_every:
+        todo = ~_run_lanes(prm, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf, acc_se,
+                           acc_st, done, fail, force=(kernel == "lanes"))
+    if todo.all():
+        KM.rk4_multi(h, nb, n_run_in, n_steps, offset, rows, y, yd, prm["pst"], prm["s0"],
+                     prm["off"], prm["rb"], prm["rd"], prm["pb"], prm["pse"], prm["stops"], sos,
+                     u, zf, acc_se, acc_st, done, fail, hist, every)
+    elif todo.any():
+        r = np.flatnonzero(todo)
+        ur, zr, ar, tr, dr, fr = u[r], zf[r], acc_se[r], acc_st[r], done[r], fail[r]
+        KM.rk4_multi(h, nb, n_run_in[r], n_steps[r], offset[r], rows[r], y, yd, prm["pst"][r],
+                     prm["s0"][r], prm["off"][r], prm["rb"][r], prm["rd"][r], prm["pb"][r],
+                     prm["pse"][r], prm["stops"][r], sos, ur, zr, ar, tr, dr, fr, hist[r], every)
+        u[r], zf[r], acc_se[r], acc_st[r], done[r], fail[r] = ur, zr, ar, tr, dr, fr
+    acc_st[:, :, KM.AT_OFF] *= h
+    seat = {k: acc_se[:, :, i] for i, k in enumerate(SEAT_ACC)}
+    station = {k: acc_st[:, :, i] for i, k in enumerate(STATION_ACC)}
+    return MultiOut(seat, station, done, fail.astype(bool), u, zf,
+                    hist if history_every else None, cols)
+
+
+def _run_lanes(prm, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf, acc_se, acc_st, done,
+               fail, force=False) -> np.ndarray:
+    """Lanes run by the generated SIMD kernel (none yet: the reference runs every lane)."""
+    return np.zeros(u.shape[0], dtype=bool)
+
+
+def metrics(out: MultiOut, h: float) -> dict[str, np.ndarray]:
+    """The finished metrics of a :func:`simulate` run.
+
+    Parameters
+    ----------
+    out : MultiOut
+        Accumulators.
+    h : float
+        The RK4 step, s.
+
+    Returns
+    -------
+    dict of str to ndarray
+        Per seat, shape (W, n_seats): ``rms_aw`` (Wk-weighted seat r.m.s., the DVA of
+        eq. (6) of the seed paper, ISO 2631-1 eq. (1)), ``rms_ad`` (unweighted), ``rms_as``
+        (body under the seat, BVA of eq. (7)), ``vdv`` (``(sum a_w^4 h)^(1/4)``, ISO 2631-1
+        eq. (8)), ``crest`` (``awmax / rms_aw``, ISO 2631-1 6.2.1), ``awmax``, ``admax``,
+        ``asmax``.  Per station, shape (W, n_stations): ``rms_sdd`` (eq. (9), about zero),
+        ``sdd_mean`` (mean of ``d``, > 0 in extension), ``sddmax`` (peak compression, m),
+        ``sddmin`` (peak extension as a negative travel, m), ``rms_tdl`` (eq. (8)),
+        ``tdlmax``, ``tyre_min_n`` (N), ``off_s`` (s).  NaN where a lane recorded no step.
+    """
+    n = out.steps.astype(float)[:, None]
+    se, st = out.seat, out.station
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rms_aw = np.sqrt(se["aw2"] / n)
+        res = {
+            "rms_aw": rms_aw,
+            "rms_ad": np.sqrt(se["ad2"] / n),
+            "rms_as": np.sqrt(se["as2"] / n),
+            "vdv": (se["aw4"] * h) ** 0.25,
+            "crest": se["awmax"] / rms_aw,
+            "awmax": se["awmax"].copy(),
+            "admax": se["admax"].copy(),
+            "asmax": se["asmax"].copy(),
+            "rms_sdd": np.sqrt(st["sdd2"] / n),
+            "sdd_mean": st["sddsum"] / n,
+            "sddmax": st["sddmax"].copy(),
+            "sddmin": st["sddmin"].copy(),
+            "rms_tdl": np.sqrt(st["tdl2"] / n),
+            "tdlmax": st["tdlmax"].copy(),
+            "tyre_min_n": st["tyre_min_n"].copy(),
+            "off_s": st["off_s"].copy(),
+        }
+    empty = out.steps == 0
+    if empty.any():
+        for v in res.values():
+            v[empty] = np.nan
+    return res
+
+
+def steady_state(model: LumpedModel, c_s, waves_per_input, t0: float, *, speed: float, h: float,
+                 sos=None) -> tuple[np.ndarray, np.ndarray]:
+    """Exact steady state of the linear model and of the seats' Wk filters on sums of sines.
+
+    Input ``j`` is ``w_j(t) = sum_k A_k sin(2 pi n_k (x_j + v t) + phi_k)`` (eq. (5) of
+    the seed paper, the waves of :class:`ridelab.road.Waves`).  Each wave drives the
+    linear model ``M q'' + C q' + K q = B_k w + B_c w'`` (:mod:`ridelab.models`) with the
+    complex amplitude ``Q = (K - w^2 M + i w C)^-1 (B_k + i w B_c) e_j Y``; the state at
+    ``t0`` is the sum of ``Im(Q)`` and ``Im(i w Q)``.  The filter states are those the
+    transposed direct form II sections hold in the steady state of the sampled sine
+    input (as ``ridelab.engine._steady_state`` for the seed model).
+
+    Parameters
+    ----------
+    model : LumpedModel
+        The model.
+    c_s : float, array_like or None
+        Suspension damping coefficient of each station, N s/m (an equivalent linear one
+        for a nonlinear law); None: the stations' linear laws.
+    waves_per_input : sequence
+        One entry per wheel input: a :class:`ridelab.road.Waves`, or ``(Waves, x_j)`` with
+        ``x_j`` the input's distance at ``t = 0`` (m; default 0; a rear axle on the front's
+        track: ``x_front - (a + b)``).
+    t0 : float
+        Time of the state, s (the input's distance is then ``x_j + speed t0``).
+    speed : float
+        Forward speed, m/s.
+    h : float
+        RK4 step, s (the sampling rate of the digital filter).
+    sos : ndarray, optional
+        Weighting sections (default ``iso2631.digital_sos("Wk", 1 / h)``).
+
+    Returns
+    -------
+    x0 : ndarray, shape (2 n_dof,)
+        ``(q, q')`` at ``t0``.
+    z0 : ndarray, shape (n_seats, S, 2)
+        Filter states at ``t0``.
+    """
+    from . import iso2631
+
+    if sos is None:
+        sos = iso2631.digital_sos("Wk", 1.0 / h)
+    entries = list(waves_per_input)
+    if len(entries) != model.n_inputs:
+        raise ValueError(f"steady_state: {len(entries)} wave sets for {model.n_inputs} inputs")
+    M, C, K = model.matrices(c_s)
+    Bk, Bc = model.input_matrices()
+    n = model.n_dof
+    nse = len(model.seats)
+    base = len(model.stations) + len(model.body.dofs)
+    q = np.zeros(n)
+    qd = np.zeros(n)
+    zs = np.zeros((nse, sos.shape[0], 2))
+    for j, e in enumerate(entries):
+        waves, xj = (e, 0.0) if not isinstance(e, tuple) else (e[0], float(e[1]))
+        w = 2 * np.pi * waves.n * speed
+        x = xj + speed * t0
+        Y = waves.amplitude * np.exp(1j * (2 * np.pi * waves.n * x + waves.phase))
+        Z = -(w[:, None, None] ** 2) * M + 1j * w[:, None, None] * C + K
+        F = Bk[None, :, j] + 1j * w[:, None] * Bc[None, :, j]
+        X = np.linalg.solve(Z, F[..., None])[..., 0] * Y[:, None]
+        q += np.imag(X).sum(0)
+        qd += np.imag(1j * w[:, None] * X).sum(0)
+        ez = np.exp(-1j * w * h)
+        for s in range(nse):
+            xin = -(w ** 2) * X[:, base + s]
+            for m, (b0, b1, b2, _, a1, a2) in enumerate(sos):
+                Hm = (b0 + b1 * ez + b2 * ez * ez) / (1 + a1 * ez + a2 * ez * ez)
+                zs[s, m, 0] += np.imag((Hm - b0) * xin).sum()
+                zs[s, m, 1] += np.imag((b2 - a2 * Hm) * xin * ez).sum()
+                xin = Hm * xin
+    return np.concatenate([q, qd]), zs
+
+
+def sample_inputs(model: LumpedModel, waves, x_start: float, h: float, n_steps: int,
+                  speed: float) -> tuple[np.ndarray, np.ndarray]:
+    """Road rows of every wheel input of one track of sine waves, at half steps.
+
+    Row ``i`` is the track sampled at ``x_start - input_offsets(model)[i] + j v h / 2``
+    (``j = 0 .. 2 n_steps``), by :meth:`ridelab.road.Waves.sample_into`.
+
+    Parameters
+    ----------
+    model : LumpedModel
+        The model (its stations' positions).
+    waves : ridelab.road.Waves
+        The track's waves (every station on it: pitch-plane, or a full model on
+        identical tracks).
+    x_start : float
+        Distance of the front axle at ``t = 0``, m.
+    h : float
+        RK4 step, s.
+    n_steps : int
+        Steps.
+    speed : float
+        Forward speed, m/s.
+
+    Returns
+    -------
+    y, yd : ndarray, shape (n_inputs, 2 n_steps + 1)
+        Elevation (m) and its rate (m/s).
+    """
+    count = 2 * int(n_steps) + 1
+    off = input_offsets(model)
+    y = np.empty((len(off), count))
+    yd = np.empty((len(off), count))
+    for i, o in enumerate(off):
+        waves.sample_into(x_start - o, speed * h / 2, speed, y[i], yd[i])
+    return y, yd
