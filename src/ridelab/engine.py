@@ -340,6 +340,9 @@ def run_batch(cases: list[Case], history_every: int = 0):
 
     Lanes with a semi-active damper (:mod:`ridelab.semiactive`) run in their own compiled
     RK4, the others in :func:`ridelab.kernel.integrate` (:func:`ridelab.semiactive.integrate`).
+    Cases with a model or nonlinear options (:func:`ridelab.cases.is_multibody`) run in
+    :func:`ridelab.multi_engine.run_batch` (the seed columns; their history has the
+    columns of :func:`ridelab.multibody.hist_columns`).
 
     Parameters
     ----------
@@ -360,7 +363,13 @@ def run_batch(cases: list[Case], history_every: int = 0):
         :data:`ridelab.kernel.N_HIST`.
     """
     from . import kernel  # imported here: importing numba costs 0.3 s
+    from .cases import is_multibody
 
+    if is_multibody(cases[0]):      # ridelab.multi_engine (its history has its own columns)
+        from .multi_engine import run_batch as multi_batch
+
+        m, _, grids, out = multi_batch(cases, history_every)
+        return m, grids, out.hist
     c0 = cases[0]
     v = c0.speed
     base = _base(c0.road)
@@ -459,6 +468,19 @@ def simulate(cases: list[Case], workers: int | None = None, progress=None) -> np
     progress : callable, optional
         Called with the number of cases finished after each batch.
     """
+    from .cases import is_multibody
+
+    multi = [i for i, c in enumerate(cases) if is_multibody(c)]
+    if multi:      # the vertical models and nonlinear options (ridelab.multi_engine)
+        from .multi_engine import simulate_located
+
+        out = np.empty((len(cases), len(METRICS)))
+        seed = [i for i in range(len(cases)) if i not in set(multi)]
+        if seed:
+            out[seed] = simulate([cases[i] for i in seed], workers, progress)
+        for idx in _layouts(cases, multi):
+            out[idx] = simulate_located([cases[i] for i in idx], workers, progress)[0]
+        return out
     batches = plan(cases)
     out = np.empty((len(cases), len(METRICS)))
     workers = workers or os.cpu_count() or 1
@@ -475,6 +497,15 @@ def simulate(cases: list[Case], workers: int | None = None, progress=None) -> np
             if progress:
                 progress(len(idx))
     return out
+
+
+def _layouts(cases, idx) -> list[list[int]]:
+    """``idx`` grouped by model layout (kind, stations, seats): one multibody topology each."""
+    groups: dict = {}
+    for i in idx:
+        m = cases[i].spec
+        groups.setdefault((m.model, len(m.seats)), []).append(i)
+    return list(groups.values())
 
 
 def _cost(c: Case) -> float:

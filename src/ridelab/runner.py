@@ -76,6 +76,8 @@ def run_study(study, progress: bool = False, method: str | None = None,
         cases = [c for c in cases if c.seed == study.seeds[0]]
     tags = [dict(c.tags) for c in cases]
     approximate = {}
+    if getattr(study, "model", None) is not None:     # a vertical model (issue 13)
+        return _run_model(study, cases, tags, method, workers, progress)
     if method == "spectral":
         from . import spectral
 
@@ -101,3 +103,29 @@ def _events_road(study) -> bool:
     from .events import EventRoad
 
     return isinstance(study.road, EventRoad)
+
+
+def _run_model(study, cases, tags, method, workers, progress) -> Results:
+    """A model study (issue 13): the seed columns and the metrics per seat and axle, in process
+    (:mod:`ridelab.multi_engine`, :func:`ridelab.spectral_multi.case_metrics`)."""
+    if method == "spectral":
+        from .spectral_multi import case_metrics
+
+        metrics, located = case_metrics(cases)
+        rears = study.rear_dampers or (None,) * len(study.dampers)
+        approximate = {d.name: bool(d.breakpoints or (r is not None and r.breakpoints))
+                       for d, r in zip(study.dampers, rears)}
+        return Results(study, tags, metrics, method, approximate, located=located)
+    from .multi_engine import simulate_located
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(cases), unit="sim", desc="simulating", dynamic_ncols=True)
+    try:
+        metrics, located = simulate_located(cases, workers, bar.update if bar else None)
+    finally:
+        if bar is not None:
+            bar.close()
+    return Results(study, tags, metrics, method, {}, located=located)
