@@ -106,6 +106,10 @@ def auto_run_in(case: Case) -> float:
     float
         Run-in time, s.
     """
+    if case.model is not None or case.nonlinear is not None:   # cases.is_multibody
+        from .multi_engine import auto_run_in as multi_run_in
+
+        return multi_run_in(case)
     road = _base(case.road)
     if isinstance(road, RoadSpec) and (case.damper.kind == "linear"
                                        or getattr(case.damper, "is_linear", False)):
@@ -147,6 +151,10 @@ def time_grid(case: Case, waves: Waves | None) -> Grid:
     Grid
         Step ``h`` (s), run-in and recorded step counts and start distance.
     """
+    if case.model is not None or case.nonlinear is not None:   # cases.is_multibody
+        from .multi_engine import time_grid as multi_grid
+
+        return multi_grid(case, waves)
     v = case.speed
     run_in = auto_run_in(case) if case.run_in is None else case.run_in
     road = _base(case.road)

@@ -102,7 +102,11 @@ def auto_run_in(case: Case) -> float:
     case : Case
         The simulation.
     """
+    from .events import EventRoad
+
     m = case.lumped()
+    if isinstance(case.road, EventRoad):
+        return 0.0          # a crossing starts at rest in static equilibrium (ridelab.events)
     if isinstance(case.road, RoadSpec) and _linear_laws(m) and not _nonlinear_on(case):
         return 0.0
     return settle_time(m)
@@ -136,14 +140,19 @@ def time_grid(case: Case, waves=None):
     ridelab.engine.Grid
         ``x_start`` is the front axle's distance at ``t = 0``.
     """
-    from .engine import Grid
+    from .engine import Grid, _base
+    from .events import EventRoad, step_for
 
     v = case.speed
     model = case.lumped()
     run_in = auto_run_in(case) if case.run_in is None else case.run_in
-    road = case.road
+    road = _base(case.road)
     if isinstance(road, RoadSpec):
         f_road = road.temporal_band(v)[1]
+        if road is not case.road:     # events on the random road: resolve them too
+            f_road = max(f_road, 1.0 / (POINTS_PER_CYCLE * step_for(case.road, v)))
+    elif isinstance(road, EventRoad):
+        f_road = 1.0 / (POINTS_PER_CYCLE * step_for(road, v))
     else:
         f_road = 0.5 * v / float(np.min(np.diff(road.distance)))
     if case.step is not None:
@@ -165,6 +174,9 @@ def time_grid(case: Case, waves=None):
     if isinstance(road, RoadSpec):
         n_rec = int(math.ceil(road.length / v / h - 1e-9))
         x_start = -n_run_in * h * v
+    elif isinstance(road, EventRoad):
+        n_rec = int(math.ceil(road.duration(v) / h - 1e-9)) - n_run_in
+        x_start = 0.0
     else:
         # the rear axle starts on the profile's first point; the front one ends on its last
         L = float(behind(model).max())
@@ -214,10 +226,14 @@ def run_batch(cases: list[Case], history_every: int = 0):
     from . import iso2631, multibody
     from .engine import SimulationDiverged
 
+    from .engine import _base
+    from .events import EventRoad
+
     c0 = cases[0]
     v = c0.speed
-    road = c0.road
+    road = _base(c0.road)
     synthetic = isinstance(road, RoadSpec)
+    events = c0.road if isinstance(c0.road, EventRoad) else None
     models = [lumped(c) for c in cases]
     m0 = models[0]
     ys, line_of = _lines(m0)
@@ -233,7 +249,7 @@ def run_batch(cases: list[Case], history_every: int = 0):
         raise ValueError("multi_engine.run_batch: the cases of a batch must share the time grid")
     n_ri = np.array([g.n_run_in for g in grids], dtype=np.int64)
     R = int(n_ri.max())
-    x_start = -R * h * v if synthetic else float(off_m.max())
+    x_start = -R * h * v if synthetic else (0.0 if events is not None else float(off_m.max()))
     count = 2 * (R + n_rec) + 1
     dx = v * h / 2
     keys = []                                   # one road row per (seed, line, distance behind)
@@ -247,6 +263,13 @@ def run_batch(cases: list[Case], history_every: int = 0):
     for r, (s, line, L) in enumerate(keys):
         if synthetic:
             delayed(lines[s][line], L).sample_into(x_start, dx, v, y[r], yd[r])
+            if events is not None:      # events added to the random road (ridelab.events)
+                ye, de = events.sample(x_start - L, dx, count)
+                y[r] += ye
+                yd[r] += de * v
+        elif events is not None:
+            ye, de = events.sample(x_start - L, dx, count)
+            y[r], yd[r] = ye, de * v
         else:
             yy, dydx = _measured_line(road, ys[line], ys).sample(x_start - L, dx, count)
             y[r], yd[r] = yy, dydx * v
@@ -267,6 +290,8 @@ def run_batch(cases: list[Case], history_every: int = 0):
                           for i in range(len(m.stations))]
                 steady[key] = multibody.steady_state(m, np.array(ceq), inputs, 0.0, speed=v,
                                                      h=h, sos=sos)
+            elif events is not None:   # a crossing starts at rest in static equilibrium
+                steady[key] = (np.zeros(2 * m.n_dof), z0[l])
             else:   # at rest in static equilibrium on the road's first samples
                 M, C, K = m.matrices(np.array(ceq))
                 Bk, _ = m.input_matrices()

@@ -105,10 +105,10 @@ def figure_names() -> frozenset[str]:
     -------
     frozenset of str
     """
-    from . import plots
+    from . import model_plots, plots
 
     return frozenset({plots.DAMPER_FILE, plots.ROAD_FILE, plots.TRANSMISSIBILITY_FILE,
-                      *plots.SWEEP_FILES.values(), "fig_pareto.png"})
+                      *plots.SWEEP_FILES.values(), "fig_pareto.png", *model_plots.MODEL_FILES})
 
 
 # ------------------------------------------------------------------ the manifest

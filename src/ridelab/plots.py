@@ -96,6 +96,14 @@ def spectral_curves(study, method: str = "time") -> dict | None:
     """
     if method != "time" or not isinstance(study.road, RoadSpec):
         return None
+    if getattr(study, "model", None) is not None:     # a vertical model (issue 13)
+        from .cases import plain_cases
+        from .spectral_multi import case_metrics
+
+        cases = [c for c in plain_cases(study) if c.seed == study.seeds[0]]
+        m, _ = case_metrics(cases)
+        return {d.name: m[[i for i, c in enumerate(cases) if c.damper.name == d.name]]
+                for d in study.dampers}
     from . import spectral
 
     return {d.name: spectral.spectral_sweep(study.vehicle, d, study.road, study.speeds)
@@ -386,7 +394,13 @@ def write_figures(results, out_dir, transmissibility_kmh: float | None = None,
     single = len(results.case_names) == 1
     if transmissibility_kmh is None and results.method == "spectral":
         transmissibility_kmh = 60.0
-    if transmissibility_kmh is not None and isinstance(study.road, RoadSpec) and single:
+    model = getattr(study, "model", None)
+    if model is not None:          # the figures per seat, the comfort map, the mode shapes
+        from .model_plots import write_model_figures
+
+        paths += write_model_figures(results, out)
+    if (transmissibility_kmh is not None and isinstance(study.road, RoadSpec) and single
+            and model is None):
         from .spectral_plot import transmissibility_figure
 
         fig = transmissibility_figure(study.vehicle, study.dampers, study.road,

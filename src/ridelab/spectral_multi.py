@@ -586,3 +586,58 @@ def case_metrics(cases, *, points_per_decade: int = POINTS_PER_DECADE):
         out[i, col["tdl"]] = loc.axle[i, 0, LOCATED["axle"].index("tdl")]
         out[i, col["sdd_offset"]] = lin.sdd_mean[0]
     return out, loc
+
+
+def seat_map(model: LumpedModel, excitation: Excitation, speed: float, xs, *, y: float = 0.0,
+             seat=None, coherence: str = "isotropic", waviness: float = 2.0, c_s=None,
+             fs: float | None = None) -> np.ndarray:
+    """DVA of a virtual seat at each body position ``xs``: the comfort map along the body.
+
+    The virtual seat has the parameters of ``seat`` (default the model's first) and
+    sits at ``(x, y)``; its reaction on the body is neglected (a seat of 100 kg on a
+    body of several tonnes), so its acceleration is the body point's times the seat
+    transmissibility ``(k_d + i w c_d) / (k_d - w^2 m_d + i w c_d)``, Wk-weighted
+    (ISO 2631-1), and its variance the sum over the inputs' cross-spectral density as
+    in :func:`response_variances`.
+
+    Parameters
+    ----------
+    model : LumpedModel
+        The model.
+    excitation : Excitation
+        The one-track road.
+    speed : float
+        Forward speed, m/s.
+    xs : array_like
+        Positions ahead of the centre of gravity, m.
+    y : float
+        Lateral position, m (``"full"``).
+    seat : ridelab.models.Seat, optional
+        The seat's parameters (default: the model's first seat).
+    coherence : str
+        One of :data:`COHERENCES`.
+    waviness : float
+        PSD exponent for ``"isotropic"``.
+    c_s : float or array_like, optional
+        Suspension damping coefficients, N*s/m.
+    fs : float, optional
+        Sampling rate of the digital Wk weighting; ``None``: analog Wk.
+
+    Returns
+    -------
+    ndarray, shape (len(xs),)
+        Wk-weighted r.m.s. seat acceleration, m/s^2.
+    """
+    seat = seat if seat is not None else model.seats[0]
+    f = np.asarray(excitation.f, dtype=float)
+    w = 2 * np.pi * f
+    H = transfer_matrix(model, f, c_s)
+    R = input_csd(model, f, speed, coherence, waviness)
+    T = (seat.k_d + 1j * w * seat.c_d) / (seat.k_d - w ** 2 * seat.m_d + 1j * w * seat.c_d)
+    g0 = -(w ** 2) * T * wk_weighting(f, fs)
+    out = []
+    for x in np.atleast_1d(np.asarray(xs, dtype=float)):
+        g = g0[:, None] * np.einsum("d,fdj->fj", model.body_row(x, y), H)
+        out.append(math.sqrt(np.sum(excitation.q * np.real(
+            np.einsum("fj,fjl,fl->f", g, R, np.conj(g))))))
+    return np.asarray(out)

@@ -261,3 +261,53 @@ def findings(results) -> Findings:
 
 
 __all__ = ["findings", "Findings", "CaseFindings", "Peak", "Comfort", "EQUAL_TOL"]
+
+
+@dataclass(frozen=True)
+class SeatFinding:
+    """DVA at every seat of one damper of a model study (issue 13), mean over the seeds.
+
+    Attributes
+    ----------
+    damper : str
+        Damper name.
+    speeds : ndarray
+        Speeds, km/h.
+    dva : dict
+        ``{seat: ndarray (speeds)}``, m/s^2.
+    worst : list of str
+        Per speed, the seat with the highest DVA.
+    """
+
+    damper: str
+    speeds: np.ndarray
+    dva: dict
+    worst: list
+
+
+def seat_findings(results, case: str | None = None) -> list[SeatFinding]:
+    """Per damper, DVA at each seat against speed and the worst seat at each speed.
+
+    Parameters
+    ----------
+    results : ridelab.results.Results
+        A model study's results (empty list for another study).
+    case : str, optional
+        Case label (default the first).
+
+    Returns
+    -------
+    list of SeatFinding
+    """
+    if results.seat_values is None or not results.locations.get("seat"):
+        return []
+    case = case or results.case_names[0]
+    seats = results.locations["seat"]
+    out = []
+    for d in results.dampers:
+        dva = {s: results.located_metric("dva", s, d, case=case) for s in seats}
+        arr = np.array([dva[s] for s in seats])
+        worst = [seats[int(np.nanargmax(col))] if np.isfinite(col).any() else ""
+                 for col in arr.T]
+        out.append(SeatFinding(d, results.speeds_kmh, dva, worst))
+    return out

@@ -625,6 +625,9 @@ class _Report:
         if self.F.several:
             out.append(self._cases_table())
         out.append("<h3>Vehicle</h3>")
+        if getattr(s, "model", None) is not None:
+            out.append(self._model_tables())
+            return self._run_rest(out)
         vd = v.as_dict()
         per_case = [(cf.name, cf.study.vehicle.as_dict()) for cf in self.F.cases]
         differ = len(per_case) > 1 and any(d != vd for _, d in per_case[1:])
@@ -651,7 +654,61 @@ class _Report:
             out.append(f'<p class="note">Undamped natural frequencies: {each} Hz.</p>')
         except Exception:  # noqa: BLE001  (a report must not fail on a derived extra)
             pass
+        return self._run_rest(out)
 
+    def _model_tables(self) -> str:
+        """The vertical model of a model study (issue 13): body, axles, seats and modes."""
+        spec = self.study.model
+        rows = [["model", "vertical model", _e(spec.model), ""],
+                ["m_s", "body (sprung) mass", _g(spec.m_s, 8), "kg"]]
+        if spec.rear is not None:
+            rows += [["i_y", "body pitch inertia", _g(spec.i_y, 8), "kg·m²"],
+                     ["a_m", "centre of gravity to front axle", _g(spec.a_m, 6), "m"],
+                     ["b_m", "centre of gravity to rear axle", _g(spec.b_m, 6), "m"]]
+        if spec.model == "full":
+            rows.append(["i_x", "body roll inertia", _g(spec.i_x, 8), "kg·m²"])
+        out = [_table(["parameter", "meaning", "value", "unit"], rows, left=2,
+                      caption=f"Body of the {_e(spec.model)} model")]
+        axles = [(n, a) for n, a in (("front", spec.front), ("rear", spec.rear)) if a is not None]
+        head = ["axle", "m_u [kg]", "k_s [N/m]", "k_t [N/m]", "c_t [N·s/m]"]
+        arows = [[_e(n), _g(a.m_u, 8), _g(a.k_s, 8), _g(a.k_t, 8), _g(a.c_t, 8)]
+                 for n, a in axles]
+        if spec.model == "full":
+            head.append("track [m]")
+            for r, (_, a) in zip(arows, axles):
+                r.append(_g(a.track_m if a.track_m is not None else spec.track_m, 6))
+        out.append(_table(head, arows, left=1, caption="Axles (each the whole axle, both "
+                                                        "sides together)"))
+        if spec.seats:
+            out.append(_table(["seat", "x [m]", "y [m]", "m_d [kg]", "k_d [N/m]", "c_d [N·s/m]"],
+                              [[_e(t.name), _g(t.x_m, 6), _g(t.y_m, 6), _g(t.m_d, 8),
+                                _g(t.k_d, 8), _g(t.c_d, 8)] for t in spec.seats], left=1,
+                              caption="Seats (x ahead of the centre of gravity, y to the "
+                                      "left); the first is the driver of the DVA column"))
+        if spec.source:
+            out.append(f'<p class="note">Source of the values: {_e(spec.source)}</p>')
+        try:
+            lm = spec.build(self.study.dampers[0], self.study.rear_dampers[0]
+                            if self.study.rear_dampers else None)
+            f, shapes = lm.modes()
+            names = lm.dof_names
+            mrows = []
+            for i in range(len(f)):
+                k = int(np.argmax(np.abs(shapes[:, i])))
+                mrows.append([_g(f[i], 4), _e(names[k])]
+                             + [_g(shapes[j, i], 3) for j in range(len(names))])
+            out.append(_fold(_table(["f<sub>n</sub> [Hz]", "largest"] + [_e(n) for n in names],
+                                    mrows, left=2, caption="Undamped modes: shapes over the "
+                                    "coordinates (m; rad for pitch and roll), largest = 1"),
+                             len(mrows), "Modes"))
+        except Exception:  # noqa: BLE001  (a report must not fail on a derived extra)
+            pass
+        return "".join(out)
+
+    def _run_rest(self, out: list) -> str:
+        from .. import plots
+
+        s = self.study
         out.append("<h3>Dampers</h3>")
         rows = []
         run_in = self._run_in()
@@ -712,6 +769,11 @@ class _Report:
         from ..engine import Case
 
         s = self.study
+        if getattr(s, "model", None) is not None:      # a vertical model (issue 13)
+            j = s.dampers.index(damper)
+            rear = s.rear_dampers[j] if s.rear_dampers else None
+            return Case(s.vehicle, damper, s.road, float(speed), int(self.seeds[0]), s.step,
+                        s.run_in, model=s.model, rear_damper=rear, tracks=s.tracks)
         return Case(s.vehicle, damper, s.road, float(speed), int(self.seeds[0]), s.step, s.run_in)
 
     def _run_in(self) -> dict:
@@ -897,11 +959,72 @@ class _Report:
                        f"dampers: more lines than the speed-sweep figures show "
                        f"(at most {plots.MAX_LINES}); the tables below and the Pareto section "
                        "hold the results.</p>")
+        out.append(self._locations())
         out.append(self._metric_table())
         if any(len(cf.dampers) > 1 for cf in self.F.cases):
             out.append(self._diff_table())
         out.append(self._peak_table())
         return "".join(out)
+
+    def _locations(self) -> str:
+        """A model study's results per seat and axle: figures and the worst seat (issue 13)."""
+        from .. import model_plots
+        from .findings import seat_findings
+
+        if getattr(self.r, "seat_values", None) is None:
+            return ""
+        out = ["<h3>Seats and axles</h3>"]
+        figs = []
+        for name, alt, cap in (
+                (model_plots.SEATS_FILE, "DVA at every seat against speed",
+                 "DVA (Wk-weighted r.m.s. seat acceleration, ISO 2631-1) at every seat against "
+                 "speed, per damper."),
+                (model_plots.MAP_FILE, "comfort map along the body",
+                 "Comfort map: DVA of a seat like the first one at every position along the "
+                 "body against speed (frequency domain; the seat's reaction on the body "
+                 "neglected), for the first damper; the white line is the ISO 2631-1 "
+                 "Annex C limit of 0.315 m/s²."),
+                (model_plots.MODES_FILE, "body mode shapes",
+                 "The body's undamped mode shapes along its length.")):
+            data = self._folder_png(name) if self.folder is not None else None
+            if data is None:
+                try:
+                    data = self._model_png(name)
+                except Exception:  # noqa: BLE001  (a derived figure must not stop the report)
+                    data = None
+            if data is not None:
+                figs.append(_figure(data, alt, cap))
+        if figs:
+            out.append('<div class="figs">' + "".join(figs) + "</div>")
+        rows = []
+        for sf in seat_findings(self.r):
+            for i, v in enumerate(sf.speeds):
+                rows.append([_e(sf.damper), _kmh(v)] + [_g(sf.dva[s][i], 4) for s in sf.dva]
+                            + [_e(sf.worst[i])])
+        if rows:
+            seats = self.r.locations["seat"]
+            out.append(_fold(_table(["damper", "speed [km/h]"]
+                                    + [f"DVA {_e(s)} [m/s²]" for s in seats] + ["worst seat"],
+                                    rows, left=2, caption="DVA at every seat (mean over the "
+                                    "road seeds) and the seat with the highest; results.csv "
+                                    "also has BVA per seat and SDD, TDL per axle."),
+                             len(rows), "DVA per seat"))
+        return "".join(out)
+
+    def _model_png(self, name: str) -> bytes | None:
+        from .. import model_plots
+        from ..road import RoadSpec
+
+        s = self.study
+        if name == model_plots.SEATS_FILE and model_plots.draws_models(self.r):
+            return _fig_bytes(model_plots.seats_figure(self.r))
+        if (name == model_plots.MAP_FILE and model_plots.draws_models(self.r)
+                and isinstance(s.road, RoadSpec) and s.model.rear is not None):
+            return _fig_bytes(model_plots.map_figure(self.r))
+        if name == model_plots.MODES_FILE:
+            lm = s.model.build(s.dampers[0], s.rear_dampers[0] if s.rear_dampers else None)
+            return _fig_bytes(model_plots.modes_figure(lm))
+        return None
 
     def _metric_table(self) -> str:
         several = self.F.several
@@ -1053,7 +1176,10 @@ class _Report:
             return ""
         from .. import plots
 
-        known = set(plots.SWEEP_FILES.values()) | {plots.DAMPER_FILE, plots.ROAD_FILE, PARETO_FIG}
+        from .. import model_plots
+
+        known = (set(plots.SWEEP_FILES.values()) | {plots.DAMPER_FILE, plots.ROAD_FILE, PARETO_FIG}
+                 | set(model_plots.MODEL_FILES))
         out = []
         for p in sorted(self.folder.glob("*.png")):
             if p.name in known or p.name.startswith("."):
