@@ -195,10 +195,10 @@ def _lines(model: LumpedModel) -> tuple[list[float], list[int]]:
 
 
 def _measured_line(road, y: float, ys: list[float]):
+    """The measured track under a line: a two-track road's left one for the left wheels
+    (``y > 0``; with unequal track widths the front and rear wheels of a side share it)."""
     if isinstance(road, TwoTrackRoad):
-        if len(ys) != 2:
-            raise ValueError("a two-track road needs the two lines of a full model")
-        return road.track("left" if y == max(ys) else "right")
+        return road.track("left" if y > 0 else "right")
     return road
 
 
