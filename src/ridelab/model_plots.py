@@ -96,7 +96,13 @@ def comfort_map(study, speeds_kmh, xs, damper_index: int = 0) -> np.ndarray:
 
 
 def body_span(spec) -> tuple[float, float]:
-    """Rear and front ends of the comfort map, m: the axles and seats with 1 m to spare."""
+    """Rear and front ends of the comfort map, m: the axles and seats with 1 m to spare.
+
+    Parameters
+    ----------
+    spec : ridelab.models.VehicleSpec
+        A model with two axles.
+    """
     xs = [-spec.b_m, spec.a_m] + [s.x_m for s in spec.seats]
     return min(xs) - 1.0, max(xs) + 1.0
 
