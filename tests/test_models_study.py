@@ -377,6 +377,10 @@ def test_a_grid_mixing_models_is_refused():
     # a grid of one model runs, one case per value
     ok = parse(PITCH + '\n[grid]\n"vehicle.m_s" = [10000.0, 12000.0]\n')
     assert len(ok.variants) == 2 and ok.variants[0].study.model.m_s == 10000.0
+    res = run_study(ok, method="spectral")
+    assert res.seat_values.shape[:2] == (2, 1) and res.locations["seat"] == ("driver", "rear")
+    # a heavier body on the same springs rides differently at every seat
+    assert np.all(res.seat_values[0] != res.seat_values[1])
 
 
 @pytest.mark.parametrize("edit, field", [

@@ -731,8 +731,8 @@ def _vehicle(t: dict) -> Vehicle:
     _keys(t, _VEHICLE, "vehicle")
     spec = _model(t)
     if spec is not None:
-        if spec.model != "quarter-3dof":
-            raise StudyError(f"vehicle.model = {spec.model!r}: not the seed's 3-DOF model")
+        if spec.model != "quarter-3dof":    # a model's front quarter (the cost estimate's)
+            return _front_quarter(spec)
         seat = spec.seats[0]
         veh = Vehicle(m_u=spec.front.m_u, m_s=spec.m_s, m_d=seat.m_d, k_t=spec.front.k_t,
                       c_t=spec.front.c_t, k_s=spec.front.k_s, k_d=seat.k_d, c_d=seat.c_d)

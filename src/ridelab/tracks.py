@@ -23,8 +23,8 @@ in the time domain, for :mod:`ridelab.multi_engine`:
   ``phi_k = (phi_k0, phi_k1, ...)`` independent uniform phases, ``phi_k0``
   the road's own (so that the first line is exactly the one-track road of the
   same seed).  Each line then has the ISO 8608 PSD in expectation and every
-  pair the cross-spectrum ``rho G`` (the two-track generation by sinusoidal
-  superposition of Cebon [2]_, sec. 4.4, here for any number of lines).  Each
+  pair the cross-spectrum ``rho G`` (sinusoidal superposition, eq. (5) of the
+  seed paper, extended to correlated lines).  Each
   line is again a :class:`ridelab.road.Waves` on the same frequencies, so it
   is sampled by the same FFT as the seed's road.
 * :func:`delayed`: a line seen by a station ``L`` metres behind: the same
@@ -36,9 +36,7 @@ References
 ----------
 .. [1] C. J. Dodds and J. D. Robson, "The description of road surface
    roughness", *Journal of Sound and Vibration* 31(2), 175-183, 1973.
-.. [2] D. Cebon, *Handbook of Vehicle-Road Interaction*, Swets & Zeitlinger,
-   1999, ch. 4 (road surface roughness; parallel tracks of an isotropic road).
-.. [3] ISO 8608:2016, road profile PSD ``Gd(n) = Gd(n0) (n / n0)^-w``.
+.. [2] ISO 8608:2016, road profile PSD ``Gd(n) = Gd(n0) (n / n0)^-w``.
 """
 
 from __future__ import annotations
