@@ -792,6 +792,7 @@ def _dampers_axles(lst, base_dir, spec) -> tuple[list, list]:
                 raise StudyError(f"{where}.type = {kind!r}: must be one of {', '.join(_DAMPER)}"
                                  + (" (or front = {...} and rear = {...} per axle)"
                                     if multi else ""))
+            _keys(d, _DAMPER[kind], where)
             name = _str(d, "name", kind, where)
             where = f"damper {name!r}"
             front, rear = _law(d, name, where, base_dir, spec), None
