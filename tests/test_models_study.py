@@ -128,13 +128,18 @@ def test_each_model_runs_and_writes_columns_per_seat_and_axle(tmp_path, text, se
     assert r.exit_code == 0, r.output
     df = pd.read_csv(out / "results.csv")
     want = ([f"{k}_{s}_m_s2" for s in seats for k in ("dva", "bva")]
-            + [c for a in axles for c in (f"sdd_{a}_m", f"tdl_{a}")])
+            + [c for a in axles for c in (f"sdd_{a}_m", f"tdl_{a}", f"tdl_peak_{a}")])
     # the seed's columns first, then the locations, then comfort and method
     seed_cols = ["damper", "speed_kmh", "seed", "dva_m_s2", "bva_m_s2", "sdd_m", "tdl",
                  "driver_rms_m_s2", "vdv_m_s1_75", "crest_factor", "sdd_peak_m", "tdl_peak",
                  "sdd_offset_m"]
     assert list(df.columns) == seed_cols + want + ["comfort_dva", "method"]
-    assert np.all(np.isfinite(df[want].to_numpy()))
+    rms = [c for c in want if "peak" not in c]
+    assert np.all(np.isfinite(df[rms].to_numpy()))
+    peaks = df[[c for c in want if "peak" in c]].to_numpy()
+    # peaks exist in the time domain only; a peak is at least the r.m.s.
+    assert np.all(np.isnan(peaks)) if method == "spectral" else np.all(
+        peaks >= df[[f"tdl_{a}" for a in axles]].to_numpy())
     # the seed's columns keep their meaning: the first seat, the front station
     if seats:
         assert df["dva_m_s2"].iloc[0] == df[f"dva_{seats[0]}_m_s2"].iloc[0]
@@ -258,7 +263,8 @@ def test_time_domain_over_seeds_meets_the_spectral_expectation(text):
     # carry the PSD's variance over their sub-bands, to the midpoint rule's 1e-5; the record's
     # cross terms between waves have zero mean over the random phases).  The mean over 8 seeds
     # must lie within 4 standard errors of the spread between seeds (a 4-sigma bound).
-    for arr_t, arr_s in ((t.seat_values, s.seat_values), (t.axle_values, s.axle_values)):
+    for arr_t, arr_s in ((t.seat_values, s.seat_values), (t.axle_values[..., :2],
+                                                          s.axle_values[..., :2])):
         ms = arr_t[0, 0, 0] ** 2                        # (seed, location, metric)
         expect = arr_s[0, 0, 0, 0] ** 2                 # (location, metric)
         se = ms.std(axis=0, ddof=1) / np.sqrt(len(seeds))
@@ -321,8 +327,8 @@ def test_dynamic_index_one_splits_into_quarter_cars_in_the_time_domain():
     for k in ("dva", "bva", "sdd", "tdl", "driver_rms", "vdv"):
         np.testing.assert_allclose(p.values[..., col[k]], f.values[..., col[k]], rtol=1e-9,
                                    err_msg=k)
-    np.testing.assert_allclose(p.axle_values[..., 0, :], f.values[..., [col["sdd"], col["tdl"]]],
-                               rtol=1e-9)
+    np.testing.assert_allclose(p.axle_values[..., 0, :],
+                               f.values[..., [col["sdd"], col["tdl"], col["tdl_peak"]]], rtol=1e-9)
 
 
 def test_dynamic_index_one_splits_into_quarter_cars_in_the_frequency_domain():
@@ -330,10 +336,10 @@ def test_dynamic_index_one_splits_into_quarter_cars_in_the_frequency_domain():
     col = {k: i for i, k in enumerate(METRICS)}
     # the rear axle meets the same road (a + b) / v later: a phase, so its variances are the
     # rear quarter car's exactly (the same quadrature of equal transfer functions: round-off)
-    np.testing.assert_allclose(p.axle_values[..., 1, :], r.axle_values[..., 0, :], rtol=1e-9)
+    np.testing.assert_allclose(p.axle_values[..., 1, :2], r.axle_values[..., 0, :2], rtol=1e-9)
     np.testing.assert_allclose(p.values[..., col["dva"]], f.values[..., col["dva"]], rtol=1e-9)
-    np.testing.assert_allclose(p.axle_values[..., 0, :], f.values[..., [col["sdd"], col["tdl"]]],
-                               rtol=1e-9)
+    np.testing.assert_allclose(p.axle_values[..., 0, :2],
+                               f.values[..., [col["sdd"], col["tdl"]]], rtol=1e-9)
 
 
 def test_symmetric_full_vehicle_on_identical_tracks_equals_the_pitch_plane():
@@ -421,3 +427,22 @@ def test_new_numbers_have_ranges_in_the_readme_table():
     for k in ("vehicle.i_y", "vehicle.i_x", "vehicle.a_m", "vehicle.b_m", "vehicle.track_m",
               "vehicle.seat.x_m", "vehicle.seat.y_m"):
         assert k in schema.RANGES
+
+
+def test_lift_off_warning_looks_at_every_station():
+    from ridelab.located import Located
+    from ridelab.results import Results
+
+    study = parse(PITCH)
+    case = study.cases()[0]
+    met = np.full((1, len(METRICS)), 0.1)
+    met[0, METRICS.index("tdl_peak")] = 0.5            # the front (the seed column): on the road
+    loc = Located.empty(case.lumped(), 1)
+    loc.seat[:] = 0.5
+    loc.axle[:] = 0.1
+    loc.axle[0, 0, 2] = 0.5
+    res = Results(study, [case.tags], met, located=loc)
+    assert res.tyre_lift_off() == {}
+    loc.axle[0, 1, 2] = 1.2                            # the rear tyre's dynamic load > static
+    res = Results(study, [case.tags], met, located=loc)
+    assert list(res.tyre_lift_off()) == ["linear"] and "50 km/h" in res.lift_off_warning()

@@ -36,7 +36,8 @@ class Located:
     seat : ndarray, shape (n, len(seats), len(LOCATED["seat"]))
         ``dva``, ``bva`` per simulation and seat, SI units.
     axle : ndarray, shape (n, len(axles), len(LOCATED["axle"]))
-        ``sdd``, ``tdl`` per simulation and station.
+        ``sdd``, ``tdl``, ``tdl_peak`` per simulation and station (``tdl_peak`` NaN in
+        a spectral run).
     seat_x : tuple of float
         Seat positions ahead of the centre of gravity, m.
     axle_x : tuple of float

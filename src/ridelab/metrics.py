@@ -177,8 +177,9 @@ PAPER = ("dva", "bva", "sdd", "tdl")
 
 #: Metrics per seat and per wheel station of the vertical models (issue 13), by location
 #: dimension: results.csv has ``<key>_<location><unit suffix>`` (``dva_driver_m_s2``,
-#: ``sdd_rear_m``, ``tdl_front_left``), results.nc ``<key>_at_<dimension>``.
-LOCATED = {"seat": ("dva", "bva"), "axle": ("sdd", "tdl")}
+#: ``sdd_rear_m``, ``tdl_front_left``), results.nc ``<key>_at_<dimension>``.  ``tdl_peak``
+#: per station (time domain only; NaN in a spectral run) feeds the tyre lift-off warning.
+LOCATED = {"seat": ("dva", "bva"), "axle": ("sdd", "tdl", "tdl_peak")}
 
 
 def located_column(key: str, location: str) -> str:

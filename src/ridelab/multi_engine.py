@@ -332,6 +332,7 @@ def _finish(mm: dict, model: LumpedModel, W: int):
     out[:, col["bva"]] = mm["rms_as"][:, 0]      # eq. (7): under the first seat (or the probe)
     loc.axle[:, :, ai["sdd"]] = mm["rms_sdd"]
     loc.axle[:, :, ai["tdl"]] = mm["rms_tdl"]
+    loc.axle[:, :, ai["tdl_peak"]] = mm["tdlmax"]
     out[:, col["sdd"]] = mm["rms_sdd"][:, 0]                     # eq. (9), the front station
     out[:, col["tdl"]] = mm["rms_tdl"][:, 0]                     # eq. (8)
     out[:, col["sdd_peak"]] = np.maximum(mm["sddmax"][:, 0], -mm["sddmin"][:, 0])

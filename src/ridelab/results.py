@@ -22,6 +22,7 @@ import os
 import pathlib
 import shutil
 import tempfile
+import warnings
 
 import numpy as np
 
@@ -383,9 +384,14 @@ class Results:
             ``{damper: ndarray of speeds in km/h}`` (``"case: damper"`` with
             several cases), only the dampers concerned.
         """
+        peak = self.values[..., METRICS.index("tdl_peak")]
+        if self.axle_values is not None:      # a model study: every wheel station
+            with np.errstate(invalid="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)     # all-NaN: a spectral run
+                per = np.nanmax(self.axle_values[..., LOCATED["axle"].index("tdl_peak")], -1)
+            peak = np.fmax(peak, per)
         with np.errstate(invalid="ignore"):
-            hit = np.any(self.values[..., METRICS.index("tdl_peak")] >= 1.0,   # NaN: False
-                         axis=SEED_AXIS)
+            hit = np.any(peak >= 1.0, axis=SEED_AXIS)   # NaN: False
         names, dampers, speeds = self.case_names, self.dampers, self.coords["speed"]
         out = {}
         for c, d in zip(*np.nonzero(hit.any(axis=2))):
