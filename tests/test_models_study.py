@@ -446,3 +446,27 @@ def test_lift_off_warning_looks_at_every_station():
     loc.axle[0, 1, 2] = 1.2                            # the rear tyre's dynamic load > static
     res = Results(study, [case.tags], met, located=loc)
     assert list(res.tyre_lift_off()) == ["linear"] and "50 km/h" in res.lift_off_warning()
+
+
+def test_comfort_map_is_the_seat_in_the_limit_of_a_light_seat():
+    from ridelab.models import Seat
+    from ridelab.spectral import road_excitation
+
+    study = parse(PITCH)
+    spec = study.model
+    driver = spec.seats[0]
+    v = 50 / 3.6
+    exc = road_excitation(study.road, v)
+    xs = [-3.5, 0.0, 2.0, 5.0]
+    model = spec.build(study.dampers[0], study.rear_dampers[0])
+    got = sm.seat_map(model, exc, v, xs, seat=driver)
+    for x, g in zip(xs, got):
+        # the model's seats plus one of the same transmissibility as the driver's (k_d / m_d,
+        # c_d / m_d kept) but 1e-5 of its mass: its reaction on the body, the one thing the map
+        # neglects, is 1e-7 of the body's mass
+        tiny = Seat("tiny", driver.m_d * 1e-5, driver.k_d * 1e-5, driver.c_d * 1e-5, x_m=x)
+        m = dataclasses.replace(spec, seats=spec.seats + (tiny,)).build(study.dampers[0],
+                                                                        study.rear_dampers[0])
+        var = sm.response_variances(m, exc, v)
+        # the neglected reaction changes the body motion by ~1e-7 relative: 1e-6 holds it
+        assert g == pytest.approx(np.sqrt(var["aw_tiny"]), rel=1e-6), x
