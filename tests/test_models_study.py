@@ -460,6 +460,10 @@ def test_comfort_map_is_the_seat_in_the_limit_of_a_light_seat():
     xs = [-3.5, 0.0, 2.0, 5.0]
     model = spec.build(study.dampers[0], study.rear_dampers[0])
     got = sm.seat_map(model, exc, v, xs, seat=driver)
+    # at the driver's own place the map is the driver's DVA (the body motion already holds
+    # the seat's reaction): the same sums by two routes, round-off
+    assert sm.seat_map(model, exc, v, [driver.x_m])[0] == pytest.approx(
+        np.sqrt(sm.response_variances(model, exc, v)["aw_driver"]), rel=1e-12)
     for x, g in zip(xs, got):
         # the model's seats plus one of the same transmissibility as the driver's (k_d / m_d,
         # c_d / m_d kept) but 1e-5 of its mass: its reaction on the body, the one thing the map

@@ -598,7 +598,9 @@ def seat_map(model: LumpedModel, excitation: Excitation, speed: float, xs, *, y:
     body of several tonnes), so its acceleration is the body point's times the seat
     transmissibility ``(k_d + i w c_d) / (k_d - w^2 m_d + i w c_d)``, Wk-weighted
     (ISO 2631-1), and its variance the sum over the inputs' cross-spectral density as
-    in :func:`response_variances`.
+    in :func:`response_variances`.  The body motion is the model's, its real seats'
+    reactions included: at a real seat's position, with its parameters, the map is
+    that seat's DVA exactly.
 
     Parameters
     ----------
