@@ -17,7 +17,10 @@ DVA (ISO 2631-1 Wk-weighted r.m.s. seat acceleration) at both seats, in the time
 frequency domain (``ridelab.spectral_multi``: exact for the linear dampers, the
 statistical linearisation of every axle's law at once for the two-stage ones).
 
-Usage: python benchmarks/models_table.py [--seeds N]
+With ``--model full`` the same bus as a full vehicle (four stations, the seats at their
+lateral positions, left and right tracks of the isotropic road of Dodds and Robson).
+
+Usage: python benchmarks/models_table.py [--seeds N] [--model pitch-plane|full]
 """
 
 import argparse
@@ -36,17 +39,17 @@ from ridelab.study import parse_study
 ZETA = 10000.0 / (2 * math.sqrt(1e5 * 2000.0))      # the seed's Table 1 with c_s0 = 1e4
 
 
-def study_text(seeds) -> str:
-    bus = bus_preset("pitch-plane")
+def study_text(seeds, model: str = "pitch-plane") -> str:
+    bus = bus_preset(model)
     L = bus.wheelbase
     c_f = ZETA * 2 * math.sqrt(bus.front.k_s * bus.m_s * bus.b_m / L)
     c_r = ZETA * 2 * math.sqrt(bus.rear.k_s * bus.m_s * bus.a_m / L)
     ts = "beta = 2.3333333333333335, alpha_c = -0.2, alpha_r = 0.1, gamma_c = 0.5, gamma_r = 0.25"
     return f"""
-name = "bus-gmc pitch plane"
+name = "bus-gmc {model}"
 [vehicle]
 preset = "bus-gmc"
-model = "pitch-plane"
+model = "{model}"
 [[damper]]
 name = "linear"
 front = {{ type = "linear", c_s0 = {c_f:.1f} }}
@@ -57,6 +60,7 @@ front = {{ type = "two-stage", c_s0 = {c_f:.1f}, {ts} }}
 rear = {{ type = "two-stage", c_s0 = {c_r:.1f}, {ts} }}
 [road]
 class = "C"
+{'tracks = "isotropic"' if model == "full" else ""}
 [speeds]
 list_kmh = [20.0, 50.0, 80.0]
 [run]
@@ -67,8 +71,11 @@ seeds = {list(seeds)}
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=8, help="road seeds of the time domain")
+    ap.add_argument("--model", choices=["pitch-plane", "full"], default="pitch-plane",
+                    help="the bus as a pitch plane (default) or a full vehicle on two "
+                         "isotropic tracks (Dodds and Robson)")
     a = ap.parse_args(argv)
-    text = study_text(range(1, a.seeds + 1))
+    text = study_text(range(1, a.seeds + 1), a.model)
     study = parse_study(tomllib.loads(text), None)
     t0 = time.perf_counter()
     td = run_study(study)
@@ -78,11 +85,14 @@ def main(argv=None):
     spec = study.model
     print(f"# {study.name}: m_s = {spec.m_s:.0f} kg, i_y = {spec.i_y:.0f} kg m^2, "
           f"a = {spec.a_m:.3f} m, b = {spec.b_m:.3f} m; seats: "
-          + ", ".join(f"{s.name} at x = {s.x_m:+.3f} m" for s in spec.seats))
+          + ", ".join(f"{s.name} at x = {s.x_m:+.3f} m"
+                      + (f", y = {s.y_m:+.2f} m" if spec.model == "full" else "")
+                      for s in spec.seats))
     for d, r in zip(study.dampers, study.rear_dampers):
         print(f"# damper {d.name}: front {d.kind} c_s0 = {d.c_equivalent:.0f} N*s/m, "
               f"rear {r.kind} c_s0 = {r.c_equivalent:.0f} N*s/m")
-    print(f"# ISO 8608 class C (Gd(n0) = 256e-6 m^3), band 0.011-2.83 cycles/m, 100 m, "
+    print(f"# ISO 8608 class C (Gd(n0) = 256e-6 m^3), band 0.011-2.83 cycles/m, 100 m"
+          + (", two isotropic tracks" if spec.model == "full" else "") + ", "
           f"{a.seeds} seeds; time domain {t1 - t0:.1f} s, spectral {t2 - t1:.2f} s "
           "(a loaded machine: not a benchmark)")
     print("# DVA in m/s^2 (time: mean over seeds [min-max]; spectral: expectation; "
