@@ -567,3 +567,72 @@ def test_a_lanes_result_does_not_depend_on_its_batch():
             assert np.array_equal(alone.seat[k][0], together.seat[k][l]), k
         for k in mb.STATION_ACC:
             assert np.array_equal(alone.station[k][0], together.station[k][l]), k
+
+
+# --------------------------------------------------------------------------- the generated SIMD kernel
+def _same(a, b):
+    """Every output of two runs, bit for bit."""
+    assert np.array_equal(a.state, b.state) and np.array_equal(a.filter_state, b.filter_state)
+    assert np.array_equal(a.fail, b.fail) and np.array_equal(a.steps, b.steps)
+    for k in mb.SEAT_ACC:
+        assert np.array_equal(a.seat[k], b.seat[k]), k
+    for k in mb.STATION_ACC:
+        assert np.array_equal(a.station[k], b.station[k]), k
+
+
+def _lanes_case(name, n_seats, stops, dampers):
+    spec = _specs()[name]
+    if n_seats is not None:
+        seats = tuple(Seat(f"s{i}", 100.0 + i, 25000.0 + 1000 * i, 1000.0, x_m=4.0 - 1.5 * i,
+                           y_m=0.3 * (-1) ** i) for i in range(n_seats))
+        spec = dataclasses.replace(spec, seats=seats if name == "full" else tuple(
+            dataclasses.replace(s, y_m=0.0) for s in seats))
+    ms = [spec.build(d) if name.startswith("quarter") else spec.build(d, C_R) for d in dampers]
+    W = len(ms)
+    st = len(ms[0].stations)
+    rows = [[0, 0, 1, 1] if name == "full" else [0, 1][:st]] * W
+    n_ri = np.array([0, 100, 50, 200, 0, 10, 0, 100, 0, 0, 1030][:W])    # 1030: a guard step
+    off = 2 * (n_ri.max() - n_ri)
+    nl = [mb.Nonlinear(l % 2 == 0, tuple(mb.Stop(0.01, 0.02, 1e6, 1e3) for _ in range(st))
+                       if stops else ()) for l in range(W)]
+    speed, h, N = 10.0, 1e-3, 1500
+    y, yd = _road_rows(speed, h, N + n_ri.max(), [0.0, -6.0])
+    args = dict(rows=rows, offset=off, nonlinear=nl)
+    ref = mb.simulate(ms, y, yd, h, N + n_ri, n_ri, kernel="reference", **args)
+    fast = mb.simulate(ms, y, yd, h, N + n_ri, n_ri, kernel="lanes", **args)
+    return ref, fast
+
+
+_MIX = (C_F, TS, C_F * 1.3, TS, C_F, C_F * 0.7, TS, C_F, C_F * 2, TS, C_F)
+_CATALOGUE = [(name, ns, stops) for name, seats in (("quarter-3dof", [None]), ("quarter-2dof", [None]),
+                                                   ("pitch-plane", [0, 1, 2, 5]), ("full", [0, 1, 2, 5]))
+              for ns in seats for stops in (False, True)]
+_DEFAULT = [("quarter-3dof", None, False), ("pitch-plane", 2, True), ("pitch-plane", 3, False)]
+
+
+@pytest.mark.parametrize("name,n_seats,stops", _DEFAULT)
+def test_generated_lanes_kernel_is_bit_identical_to_the_reference(name, n_seats, stops):
+    # 11 lanes (a chunk of 8 and a padded one) of mixed dampers (linear and two-stage: the
+    # 3-ramp variant), run-ins and offsets, unilateral tyres on every other lane, stops; the
+    # generated kernel does the reference's operations in its order: equal bit for bit.
+    # A representative subset (the seed's model, an unrolled pitch plane with stops, the
+    # generic seat loop); every topology and option: pytest -m slow
+    ref, fast = _lanes_case(name, n_seats, stops, _MIX)
+    _same(ref, fast)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,n_seats,stops", [c for c in _CATALOGUE if c not in _DEFAULT])
+def test_generated_lanes_kernel_catalogue_is_bit_identical(name, n_seats, stops):
+    # every generated topology (unrolled 0-2 seats, the generic loop for 5), with and
+    # without stops; linear dampers only on the odd cases: the 1-ramp variant too
+    dampers = _MIX if stops else (C_F, C_F * 1.2, C_F * 0.9, C_F, C_F * 1.1)
+    ref, fast = _lanes_case(name, n_seats, stops, dampers)
+    _same(ref, fast)
+
+
+def test_generated_kernel_flags_divergence():
+    ms = [_specs()["pitch-plane"].build(C_F, C_R)] * 8
+    y, yd = _road_rows(10.0, 0.05, 3000, [0.0, -6.0])
+    out = mb.simulate(ms, y, yd, 0.05, 3000, 0, rows=[[0, 1]] * 8, kernel="lanes")
+    assert out.fail.all()

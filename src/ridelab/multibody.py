@@ -381,8 +381,8 @@ def simulate(models, y, yd, h, n_steps, n_run_in, *, rows, x0=None, z0=None, non
         raise ValueError(f"multibody.simulate: kernel = {kernel!r}: must be auto, reference or lanes")
     todo = np.ones(W, dtype=bool)
     if kernel != "reference" and not history_every:
-        todo = ~_run_lanes(prm, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf, acc_se,
-                           acc_st, done, fail, force=(kernel == "lanes"))
+        todo = ~_run_lanes(prm, m0.model, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf,
+                           acc_se, acc_st, done, fail, force=(kernel == "lanes"))
     if todo.all():
         KM.rk4_multi(h, nb, n_run_in, n_steps, offset, rows, y, yd, prm["pst"], prm["s0"],
                      prm["off"], prm["rb"], prm["rd"], prm["pb"], prm["pse"], prm["stops"], sos,
@@ -401,10 +401,144 @@ def simulate(models, y, yd, h, n_steps, n_run_in, *, rows, x0=None, z0=None, non
                     hist if history_every else None, cols)
 
 
-def _run_lanes(prm, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf, acc_se, acc_st, done,
-               fail, force=False) -> np.ndarray:
-    """Lanes run by the generated SIMD kernel (none yet: the reference runs every lane)."""
-    return np.zeros(u.shape[0], dtype=bool)
+#: Fewest lanes sharing road rows and a time grid that ``kernel="auto"`` sends to the
+#: generated SIMD kernel (chunks of 8 lanes; a smaller group is padded with copies).
+MIN_LANES = 4
+
+
+def _variant(KX, model: str, nse: int, R_ref: int, S: int):
+    """Topology name and ramp count of the generated function for a batch, or None."""
+    if S != KX.S:
+        return None
+    R = next((r for r in KX.RAMPS if r >= R_ref), None)
+    if R is None:
+        return None
+    if model == "quarter-3dof":
+        topo = "q3"
+    elif model == "quarter-2dof":
+        topo = "q2"
+    else:
+        topo = ("p" if model == "pitch-plane" else "f") + (
+            str(nse) if nse <= KX.MAX_UNROLLED else "g")
+    return topo, R
+
+
+def _run_lanes(prm, model, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf, acc_se, acc_st,
+               done, fail, force=False) -> np.ndarray:
+    """Run the lanes that fit the generated SIMD kernel (:mod:`ridelab._kernel_multi`) in it.
+
+    Lanes on the same road rows with the same last sample, recorded step count and stop
+    option, an even ``offset`` (whole steps), at least :data:`MIN_LANES` of them (any number
+    if ``force``), run in chunks of ``W`` lanes in lockstep; the arrays of those lanes are
+    written in place (bit-identical to :func:`ridelab.kernel_multi.rk4_multi`, except the
+    entries of a diverged lane other than its flag, and ``done``, which is the recorded
+    step count).  Returns the mask of the lanes done.
+    """
+    from . import _kernel_multi as KX
+
+    Wn = u.shape[0]
+    ran = np.zeros(Wn, dtype=bool)
+    nst = rows.shape[1]
+    nse = prm["pse"].shape[1]
+    var = _variant(KX, model, nse, prm["rb"].shape[2], sos.shape[0])
+    if var is None:
+        return ran
+    topo, R = var
+    key = np.concatenate([rows, (offset + 2 * n_steps)[:, None], (n_steps - n_run_in)[:, None],
+                          prm["stops"][:, None], (offset % 2)[:, None]], axis=1)
+    _, inv = np.unique(key, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    for g in range(int(inv.max()) + 1):
+        idx = np.flatnonzero(inv == g)
+        if offset[idx[0]] % 2 or (idx.size < MIN_LANES and not force):
+            continue
+        _lanes_group(KX, topo, R, prm, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf,
+                     acc_se, acc_st, done, fail, idx)
+        ran[idx] = True
+    return ran
+
+
+def _lanes_group(KX, topo, R, prm, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf, acc_se,
+                 acc_st, done, fail, lanes):
+    """Pack one group of lanes into chunks, run the generated function, unpack the results."""
+    from . import kernel_multi as KM
+
+    W = max(KX.WIDTHS)
+    stops = bool(prm["stops"][lanes[0]])
+    fn = getattr(KX, f"rk4m_{topo}_w{W}_r{R}_{'s' if stops else 'n'}")
+    nst, nb, nse = rows.shape[1], prm["nb"], prm["pse"].shape[1]
+    n0 = nst + nb
+    n = n0 + nse
+    S = sos.shape[0]
+    rw, nrows = KX.layout(nst, nb, nse, R)
+    lanes = lanes[np.argsort(-n_run_in[lanes], kind="stable")]
+    m = lanes.size
+    nc = -(-m // W)
+    src = np.concatenate([lanes, np.full(nc * W - m, lanes[-1])])   # pad: copies of the last
+    n_rec = int(n_steps[lanes[0]] - n_run_in[lanes[0]])
+    o = (offset[src] // 2).reshape(nc, W)
+    k0 = o.min(axis=1).astype(np.int64)
+    start = (o - k0[:, None]).astype(np.int64)
+    pre = n_run_in[src].reshape(nc, W).max(axis=1).astype(np.int64)
+    w = np.zeros((nrows, nc * W))
+    pst, rb, rd = prm["pst"][src], prm["rb"][src], prm["rd"][src]
+    cols = {"imu": KM.ST_IMU, "ks": KM.ST_KS, "kt": KM.ST_KT, "ct": KM.ST_CT, "lx": KM.ST_X,
+            "ly": KM.ST_Y, "w": KM.ST_W, "iw": KM.ST_IW, "cap": KM.ST_CAP, "cb": KM.ST_CB,
+            "cr": KM.ST_CR, "kst": KM.ST_KSTOP, "cst": KM.ST_CSTOP}
+    R_ref = rb.shape[2]
+    for I in range(nst):
+        for name, col in cols.items():
+            w[rw[f"st{I}_{name}"]] = pst[:, I, col]
+        w[rw[f"st{I}_a0"]] = prm["s0"][src, I]
+        w[rw[f"st{I}_f0"]] = prm["off"][src, I]
+        for r in range(R):
+            if r < R_ref:           # the reference's ramps, its zero padding included
+                w[rw[f"st{I}_rb{r}"]] = rb[:, I, r]
+                w[rw[f"st{I}_rd{r}"]] = rd[:, I, r]
+            else:                   # a spare ramp never acts: vr - inf < 0
+                w[rw[f"st{I}_rb{r}"]] = np.inf
+        for k, a in enumerate(("sdd2", "sddmax", "sddmin", "sddsum", "tdl2", "tdlmax", "tymin",
+                               "off")):
+            w[rw[f"st{I}_{a}"]] = acc_st[src, I, k]
+    for b in range(3):
+        w[rw[f"ib{b}"]] = prm["pb"][src, b]
+    for mm in range(n0):
+        w[rw[f"q{mm}"]] = w[rw[f"i_q{mm}"]] = u[src, mm]
+        w[rw[f"v{mm}"]] = w[rw[f"i_v{mm}"]] = u[src, n + mm]
+    pse = prm["pse"][src]
+    for s in range(nse):
+        for name, col in (("imd", KM.SE_IMD), ("kd", KM.SE_KD), ("cd", KM.SE_CD),
+                          ("sx", KM.SE_X), ("sy", KM.SE_Y)):
+            w[rw[f"se{s}_{name}"]] = pse[:, s, col]
+        w[rw[f"se{s}_q"]] = w[rw[f"se{s}_i_q"]] = u[src, n0 + s]
+        w[rw[f"se{s}_v"]] = w[rw[f"se{s}_i_v"]] = u[src, n + n0 + s]
+        for k in range(S):
+            for c in range(2):
+                w[rw[f"se{s}_z{k}{c}"]] = w[rw[f"se{s}_i_z{k}{c}"]] = zf[src, s, k, c]
+        for k, a in enumerate(SEAT_ACC):
+            w[rw[f"se{s}_{a}"]] = acc_se[src, s, k]
+    work = np.ascontiguousarray(w.reshape(nrows, nc, W).transpose(1, 0, 2).reshape(nc, nrows * W))
+    rr = rows[lanes[0]]
+    fn(h, n_rec, np.ascontiguousarray(y[rr]), np.ascontiguousarray(yd[rr]), sos, work, start, k0,
+       pre)
+    w = work.reshape(nc, nrows, W).transpose(1, 0, 2).reshape(nrows, nc * W)[:, :m]
+    for mm in range(n0):
+        u[lanes, mm] = w[rw[f"q{mm}"]]
+        u[lanes, n + mm] = w[rw[f"v{mm}"]]
+    for I in range(nst):
+        for k, a in enumerate(("sdd2", "sddmax", "sddmin", "sddsum", "tdl2", "tdlmax", "tymin",
+                               "off")):
+            acc_st[lanes, I, k] = w[rw[f"st{I}_{a}"]]
+    for s in range(nse):
+        u[lanes, n0 + s] = w[rw[f"se{s}_q"]]
+        u[lanes, n + n0 + s] = w[rw[f"se{s}_v"]]
+        for k in range(S):
+            for c in range(2):
+                zf[lanes, s, k, c] = w[rw[f"se{s}_z{k}{c}"]]
+        for k, a in enumerate(SEAT_ACC):
+            acc_se[lanes, s, k] = w[rw[f"se{s}_{a}"]]
+    fail[lanes] = (w[rw["fail"]] != 0).astype(np.int64)
+    done[lanes] = n_steps[lanes] - n_run_in[lanes]
 
 
 def metrics(out: MultiOut, h: float) -> dict[str, np.ndarray]:
