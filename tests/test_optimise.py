@@ -297,6 +297,14 @@ def test_a_study_without_optimise_table_is_refused(tmp_path):
         parse_problem(data, None)
 
 
+def test_a_larger_model_is_refused(tmp_path):
+    # its objectives and constraints would see the driver and the front axle only
+    data = _study()
+    data["vehicle"] = {"preset": "bus-gmc"}
+    with pytest.raises(StudyError, match="vehicle.model = 'pitch-plane': ridelab optimise takes"):
+        parse_problem(data, None)
+
+
 def test_duty_cycle_from_a_csv_and_the_aggregates(tmp_path):
     from ridelab.optimise.problem import combine
 
