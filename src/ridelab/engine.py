@@ -380,12 +380,10 @@ def run_batch(cases: list[Case], history_every: int = 0):
     ys = np.empty((len(seeds), count))
     yds = np.empty((len(seeds), count))
     for i, s in enumerate(seeds):
-        if synthetic:
+        if isinstance(c0.road, EventRoad):  # events, on a random road or none, through the contact
+            ys[i], yds[i] = c0.road.input(x_start, dx, count, v, waves.get(s))
+        elif synthetic:
             waves[s].sample_into(x_start, dx, v, ys[i], yds[i])
-            if base is not c0.road:        # events added to the random road (ridelab.events)
-                ye, de = c0.road.sample(x_start, dx, count)
-                ys[i] += ye
-                yds[i] += de * v
         else:
             yy, dydx = c0.road.sample(0.0, dx, count)
             ys[i], yds[i] = yy, dydx * v

@@ -8,8 +8,11 @@ the default; :attr:`EventRoad.base`).  The engine samples a flat event road as
 it samples a measured profile (:class:`ridelab.road.MeasuredRoad`), and adds the
 events' samples to a random road's: elevation and slope on the RK4 half-step
 grid, fed to the compiled kernel unchanged.  The wheel touches
-the road at one point (``[vehicle] contact = "point"``); an enveloping tyre
-model is not built yet.
+the road at one point (``[vehicle] contact = "point"``) or through the tandem
+elliptical cam of Schmeitz (``contact = "tandem-cam"``, :mod:`ridelab.contact`),
+which the engine applies to the whole road under the wheel (the random road
+and its events together: the cam is not linear, so the two are enveloped as
+one profile).
 
 Shapes (``x`` from the event's start, ``L = length_m``, ``H = height_m``)
 ----------------------------------------------------------------------------
@@ -29,6 +32,26 @@ Shapes (``x`` from the event's start, ``L = length_m``, ``H = height_m``)
     A flat-bottomed dip of depth ``-H`` (``H < 0``) with straight edges of length
     ``ramp_m`` (default ``L / 10``; a real pothole's edges are near vertical,
     which a point contact follows and an enveloping tyre would not).
+``ridge``
+    A transverse ridge or cleat: a bar of height ``H > 0`` across the road with
+    straight edges of length ``ramp_m`` (default ``L / 10``), e.g. a raised
+    joint, a tramline edge or the rectangular cleat of tyre tests (10 mm x
+    50 mm in the enveloping literature, Schmeitz 2004).
+``cushion``
+    A speed cushion: a flat-topped block on part of the lane width, with
+    on/off ramps of length ``ramp_m`` (default 1:8 of the height) and side
+    ramps of gradient 1:4, ``width_m`` wide at its base (default 1.7 m).  UK
+    Traffic Advisory Leaflet 1/98 gives widths of 1.5-1.9 m, so that a bus or
+    a lorry (track about 2 m) straddles it while a car (about 1.5 m) cannot;
+    its ramp gradients (ASSUMED from the same leaflet: on/off no steeper than
+    1:8, sides 1:4) are defaults.  A single-track model (the quarter bus of
+    the seed, the pitch-plane bus) drives with its wheel path ``offset_m``
+    from the cushion's centre line (default 0: the wheel over the middle of
+    the cushion, the worst case for a car; a bus of track 2.0 m centred on a
+    1.7 m cushion has its wheels at ``offset_m = 1.0``, beyond the cushion's
+    half width, and sees a flat road).  The wheel sees the height of the
+    block along its path: ``H min(f_x, f_y)`` with ``f_x`` the along-road
+    ramp fraction and ``f_y = clip((width_m / 2 - |offset_m|) / (4 H), 0, 1)``.
 ``step``
     A kerb up (``H > 0``) or down (``H < 0``): a half-cosine rise over
     ``length_m``, after which the road stays at ``H``.
@@ -58,16 +81,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import contact as _contact
+
 #: Event types of ``[[road.event]] type``.
-TYPES = ("round-top", "sinusoidal", "flat-top", "pothole", "step", "profile")
-#: Tyre contact models of ``[vehicle] contact`` built so far.
-CONTACTS = ("point",)
+TYPES = ("round-top", "sinusoidal", "flat-top", "pothole", "ridge", "cushion", "step",
+         "profile")
+#: Tyre contact models of ``[vehicle] contact`` (:mod:`ridelab.contact`).
+CONTACTS = _contact.CONTACTS
 #: Modal decay times a crossing runs for after the last event (amplitude e^-10).
 DECAY_TIMES = 10.0
 #: Fewest RK4 steps over the shortest feature of an event.
 STEPS_PER_EVENT = 50
 #: Default ramp gradient of a flat-top table (1:13; TRL Report 186: 1:10 to 1:15).
 FLAT_TOP_GRADIENT = 13.0
+#: Default on/off ramp gradient of a speed cushion (1:8) and its side ramps (1:4).
+CUSHION_GRADIENT = 8.0
+CUSHION_SIDE_GRADIENT = 4.0
+#: Default base width of a speed cushion, m (TAL 1/98: 1.5-1.9 m).
+CUSHION_WIDTH = 1.7
+#: Event types with ramps or edges (``ramp_m``).
+RAMPED = ("flat-top", "pothole", "ridge", "cushion")
 
 
 @dataclass(frozen=True)
@@ -92,6 +125,10 @@ class Event:
         ``(distance, elevation)`` of a ``profile`` event, m, distance from 0.
     source : str
         The profile's file name, for the record.
+    width_m : float, optional
+        A cushion's base width, m (None: :data:`CUSHION_WIDTH`).
+    offset_m : float
+        A cushion's: lateral distance of the wheel path from its centre line, m.
     """
 
     type: str
@@ -101,24 +138,39 @@ class Event:
     ramp_m: float | None = None
     profile: tuple | None = field(default=None, compare=False, repr=False)
     source: str = ""
+    width_m: float | None = None
+    offset_m: float = 0.0
 
     def __post_init__(self):
         if self.type not in TYPES:
             raise ValueError(f"road.event.type = {self.type!r}: must be one of {', '.join(TYPES)}")
+        if self.type == "cushion" and self.width_m is None:   # defaults written out: a study's
+            object.__setattr__(self, "width_m", CUSHION_WIDTH)  # record parses back equal
+        if self.type == "cushion" and self.ramp_m is None:
+            object.__setattr__(self, "ramp_m", CUSHION_GRADIENT * abs(self.height_m))
+        if self.type == "ridge" and self.ramp_m is None:
+            object.__setattr__(self, "ramp_m", self.length_m / 10.0)
         if self.type == "pothole" and not self.height_m < 0:
             raise ValueError(f"road.event.height_m = {self.height_m!r}: a pothole's depth "
                              "must be negative")
-        if self.type in ("round-top", "sinusoidal", "flat-top") and not self.height_m > 0:
+        if self.type in ("round-top", "sinusoidal", "flat-top", "ridge", "cushion") \
+                and not self.height_m > 0:
             raise ValueError(f"road.event.height_m = {self.height_m!r}: a {self.type} hump's "
                              "height must be > 0")
         if self.type == "step" and self.height_m == 0:
             raise ValueError("road.event.height_m = 0: a step must go up (> 0) or down (< 0)")
-        if self.type in ("flat-top", "pothole") and not 0 < 2 * self.ramp < self.length_m:
+        if self.type in RAMPED and not 0 < 2 * self.ramp < self.length_m:
             raise ValueError(f"road.event.ramp_m = {self.ramp:g}: must be > 0 and the two ramps "
                              f"shorter than length_m = {self.length_m:g}")
         if self.type == "round-top" and self.height_m > self.length_m / 2:
             raise ValueError(f"road.event.height_m = {self.height_m:g}: a round-top hump's "
                              "height must be at most half its length (a half circle)")
+        if self.type != "cushion" and (self.width_m is not None or self.offset_m != 0.0):
+            raise ValueError("road.event.width_m, offset_m: only for type = 'cushion'")
+        if self.type == "cushion" and not 2 * CUSHION_SIDE_GRADIENT * self.height_m < self.width:
+            raise ValueError(f"road.event.width_m = {self.width:g}: a cushion must be wider than "
+                             f"its two 1:{CUSHION_SIDE_GRADIENT:g} side ramps "
+                             f"({2 * CUSHION_SIDE_GRADIENT * self.height_m:g} m)")
 
     @property
     def ramp(self) -> float:
@@ -127,7 +179,23 @@ class Event:
             return float(self.ramp_m)
         if self.type == "flat-top":
             return FLAT_TOP_GRADIENT * abs(self.height_m)
+        if self.type == "cushion":
+            return CUSHION_GRADIENT * abs(self.height_m)
         return self.length_m / 10.0
+
+    @property
+    def width(self) -> float:
+        """A cushion's base width, m."""
+        return CUSHION_WIDTH if self.width_m is None else float(self.width_m)
+
+    @property
+    def lateral(self) -> float:
+        """A cushion's height fraction on the wheel path, ``f_y`` of the module notes
+        (1 for every other type)."""
+        if self.type != "cushion":
+            return 1.0
+        return float(np.clip((self.width / 2 - abs(self.offset_m))
+                             / (CUSHION_SIDE_GRADIENT * self.height_m), 0.0, 1.0))
 
     @property
     def end_m(self) -> float:
@@ -143,7 +211,7 @@ class Event:
     @property
     def feature_m(self) -> float:
         """The shortest length the step rule must resolve, m (a ramp, or the length)."""
-        if self.type in ("flat-top", "pothole"):
+        if self.type in RAMPED:
             return self.ramp
         if self.type == "profile":
             return float(np.min(np.diff(self.profile[0])))
@@ -177,10 +245,11 @@ class Event:
         elif self.type == "sinusoidal":
             y[on] = H * (1 - np.cos(2 * np.pi * u / L)) / 2
             d[on] = H * np.pi / L * np.sin(2 * np.pi * u / L)
-        elif self.type in ("flat-top", "pothole"):
-            r = self.ramp
-            y[on] = H * np.clip(np.minimum(u, L - u) / r, 0.0, 1.0)
-            d[on] = np.where(u < r, H / r, np.where(u > L - r, -H / r, 0.0))
+        elif self.type in RAMPED:
+            r, f = self.ramp, self.lateral
+            fx = np.clip(np.minimum(u, L - u) / r, 0.0, 1.0)
+            y[on] = H * np.minimum(fx, f)
+            d[on] = np.where(fx >= f, 0.0, np.where(u < r, H / r, np.where(u > L - r, -H / r, 0.0)))
         elif self.type == "step":
             y[on] = H * (1 - np.cos(np.pi * u / L)) / 2
             d[on] = H * np.pi / (2 * L) * np.sin(np.pi * u / L)
@@ -241,19 +310,26 @@ class EventRoad:
         The random road the events are added to (``[road] random = true``); its
         run-in, steady start and length are the random road's, and the events
         must lie within its length.  None: a flat road (``random = false``).
+    cam : ridelab.contact.TandemCam, optional
+        The enveloping model of ``contact = "tandem-cam"`` (None for the point
+        contact).
     """
 
     events: tuple
     settle_s: float
     contact: str = "point"
     base: object = None
+    cam: object = None
 
     def __post_init__(self):
         if not self.events:
             raise ValueError("road: random = false needs at least one [[road.event]]")
         if self.contact not in CONTACTS:
-            raise ValueError(f"vehicle.contact = {self.contact!r}: must be 'point' (an "
-                             "enveloping tyre model is not built yet)")
+            raise ValueError(f"vehicle.contact = {self.contact!r}: must be one of "
+                             f"{', '.join(map(repr, CONTACTS))}")
+        if (self.contact == "tandem-cam") != isinstance(self.cam, _contact.TandemCam):
+            raise ValueError("EventRoad: contact = 'tandem-cam' needs its cam "
+                             "(ridelab.contact.TandemCam), and only then")
         if self.base is not None and self.end_m > self.base.length:
             raise ValueError(f"road.event: the last event ends at {self.end_m:g} m, beyond "
                              f"road.length_m = {self.base.length:g} m (the recorded road)")
@@ -316,6 +392,51 @@ class EventRoad:
             d += de
         return y, d
 
+    def input(self, x0: float, dx: float, count: int, speed: float, waves=None
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """The road the wheel takes as input on ``x0 + j dx``: the random road's waves (if
+        any) plus the events, through the contact model.
+
+        With the point contact this is the elevation and its rate as sampled
+        (``waves.sample_into`` plus :meth:`sample`); with the tandem cam the
+        whole profile is enveloped (:func:`ridelab.contact.envelop`), sampled
+        over a margin of ``a_e + l_s / 2`` beyond both ends so that the cams see
+        the road ahead of and behind the grid.
+
+        Parameters
+        ----------
+        x0 : float
+            Distance of the first sample, m.
+        dx : float
+            Grid spacing, m (half an RK4 step times the speed).
+        count : int
+            Number of samples.
+        speed : float
+            Forward speed, m/s.
+        waves : ridelab.road.Waves, optional
+            The random road's realisation (``base.waves(seed, speed)``); None on
+            a flat road.
+
+        Returns
+        -------
+        y, yd : ndarray, shape (count,)
+            Elevation, m, and its time rate, m/s.
+        """
+        m = 0 if self.cam is None else int(math.ceil((self.cam.a_e + self.cam.l_s / 2) / dx)) + 2
+        n, xs = count + 2 * m, x0 - m * dx
+        if waves is None:
+            y, d = self.sample(xs, dx, n)
+            yd = d * speed
+        else:
+            y, yd = np.empty(n), np.empty(n)
+            waves.sample_into(xs, dx, speed, y, yd)
+            ye, de = self.sample(xs, dx, n)
+            y += ye
+            yd += de * speed
+        if self.cam is not None:
+            y, yd = _contact.envelop(self.cam, y, dx, speed)
+        return y[m:m + count], yd[m:m + count]
+
     def record(self) -> list[dict]:
         """The events as TOML-ready tables (study.toml)."""
         out = []
@@ -325,8 +446,10 @@ class EventRoad:
                 t["file"] = e.source
             else:
                 t.update(length_m=e.length_m, height_m=e.height_m)
-            if e.type in ("flat-top", "pothole"):
+            if e.type in RAMPED:
                 t["ramp_m"] = e.ramp
+            if e.type == "cushion":
+                t.update(width_m=e.width, offset_m=e.offset_m)
             out.append(t)
         return out
 
@@ -472,14 +595,9 @@ def road_under(case, h: float, n_rec: int, run_in_steps: int = 0):
     dx = v * h / 2
     count = 2 * (R + n_rec) + 1
     if road.base is None:
-        y, dydx = road.sample(0.0, dx, count)
-        return y[2 * R:2 * (R + n_rec):2], dydx[2 * R:2 * (R + n_rec):2] * v
-    x_start = -R * h * v
-    y, yd = np.empty(count), np.empty(count)
-    road.base.waves(case.seed, v).sample_into(x_start, dx, v, y, yd)
-    ye, de = road.sample(x_start, dx, count)
-    y += ye
-    yd += de * v
+        y, yd = road.input(0.0, dx, count, v)
+    else:
+        y, yd = road.input(-R * h * v, dx, count, v, road.base.waves(case.seed, v))
     return y[2 * R:2 * (R + n_rec):2], yd[2 * R:2 * (R + n_rec):2]
 
 

@@ -296,8 +296,7 @@ def road_figure(road, seed: int = 1, speed_kmh: float = 60.0):
         title = (f"ISO 8608 class {road.road_class}, N = {road.n_waves}, seed {seed}, "
                  f"{lo:g}-{hi:g} cycles/m")
     elif hasattr(road, "events"):
-        x = y = None
-        title = ""
+        return _event_road_figure(plt, fig, (a1, a2), road, seed, v)
     else:
         s = road.spline()
         dx = float(np.min(np.diff(road.distance)))
@@ -305,16 +304,6 @@ def road_figure(road, seed: int = 1, speed_kmh: float = 60.0):
         y = s(x)
         lo, hi = 1.0 / road.length, 0.5 / dx
         title = f"measured profile {pathlib.Path(road.source).name}"
-    if hasattr(road, "events"):   # ridelab.events.EventRoad: the profile; no PSD of a transient
-        a1.cla()
-        dx = road.feature_m / 20
-        x = np.arange(0.0, road.end_m + 5.0, dx)
-        a1.plot(x, road.sample(0.0, dx, x.size)[0] * 1e3, lw=0.8)
-        a1.set(xlabel="distance [m]", ylabel="elevation [mm]")
-        a1.set_title("road events (flat road elsewhere)", fontsize=9)
-        a1.grid(True, alpha=0.3)
-        a2.axis("off")
-        return fig
     a1.plot(x, y * 1e3, lw=0.6)
     a1.set_xlabel("distance [m]")
     a1.set_ylabel("elevation [mm]")
@@ -349,6 +338,45 @@ def road_figure(road, seed: int = 1, speed_kmh: float = 60.0):
     a2.grid(True, alpha=0.25)
     a2.legend(fontsize=8)
     # fixed margins: tight_layout measures every log-axis tick label and costs ~1 s here
+    fig.subplots_adjust(left=0.13, right=0.97, top=0.95, bottom=0.08, hspace=0.38)
+    return fig
+
+
+def _event_road_figure(plt, fig, axes, road, seed: int, v: float):
+    """The road of an event study (ridelab.events.EventRoad): the whole road above (its random
+    road under the events, or a flat one), each event close up below, as the point contact
+    takes it and, with ``contact = "tandem-cam"``, as the enveloping tyre takes it."""
+    from dataclasses import replace
+
+    a1, a2 = axes
+    waves = None if road.base is None else road.base.waves(seed, v)
+    point = replace(road, contact="point", cam=None)
+    dx = min(road.feature_m / 20, 0.01)
+    x = np.arange(0.0, road.length + dx / 2, dx)
+    a1.plot(x, point.input(0.0, dx, x.size, v, waves)[0] * 1e3, lw=0.6)
+    for e in road.events:
+        a1.axvspan(e.at_m, e.end_m, color="C1", alpha=0.15, lw=0)
+    if road.base is None:
+        title = f"{len(road.events)} road event(s) on a flat road"
+    else:
+        b = road.base
+        title = (f"{len(road.events)} road event(s) (shaded) on ISO 8608 class {b.road_class}, "
+                 f"seed {seed}")
+    a1.set(xlabel="distance [m]", ylabel="elevation [mm]")
+    a1.set_title(title, fontsize=9)
+    a1.grid(True, alpha=0.3)
+    lo = max(0.0, min(e.at_m for e in road.events) - 1.0)
+    hi = road.end_m + 1.0
+    xz = np.arange(lo, hi + dx / 2, dx)
+    a2.plot(xz, point.input(lo, dx, xz.size, v, waves)[0] * 1e3, lw=0.8, label="road (point contact)")
+    if road.cam is not None:
+        c = road.cam
+        a2.plot(xz, road.input(lo, dx, xz.size, v, waves)[0] * 1e3, lw=1.0,
+                label=f"effective (tandem cam, a_e = {c.a_e:.3g} m, l_s = {c.l_s:.3g} m)")
+    a2.set(xlabel="distance [m]", ylabel="elevation [mm]")
+    a2.set_title("the events close up: what the wheel takes as input", fontsize=9)
+    a2.grid(True, alpha=0.3)
+    a2.legend(fontsize=8)
     fig.subplots_adjust(left=0.13, right=0.97, top=0.95, bottom=0.08, hspace=0.38)
     return fig
 

@@ -40,7 +40,9 @@ class StudyError(ValueError):
 TOP = {"name", "description", "vehicle", "damper", "road", "speeds", "run", "solver",
        "grid", "case", "pareto",   # these three: ridelab.grid
        "optimise"}                 # ridelab.optimise (`ridelab run` runs the base study)
-VEHICLE = {"preset", "m_u", "m_s", "m_d", "k_t", "c_t", "k_s", "k_d", "c_d", "contact"}
+VEHICLE = {"preset", "m_u", "m_s", "m_d", "k_t", "c_t", "k_s", "k_d", "c_d", "contact", "tyre"}
+#: Keys of ``[vehicle.tyre]`` (the enveloping tyre, ridelab.contact).
+TYRE = {"radius_m", "contact_length_m", "ellipse_order", "cam_shift"}
 DAMPER = {
     "linear": {"name", "type", "c_s0"},
     "two-stage": {"name", "type", "c_s0", "beta", "alpha_c", "alpha_r", "gamma_c", "gamma_r"},
@@ -55,7 +57,7 @@ DAMPER = {
 ROAD = {"class", "gd_n0_m3", "n0_cycles_m", "waviness", "band", "band_kind", "n_waves",
         "length_m", "spacing", "profile", "random", "event"}
 #: Keys of a ``[[road.event]]`` (ridelab.events).
-EVENT = {"type", "at_m", "length_m", "height_m", "ramp_m", "file"}
+EVENT = {"type", "at_m", "length_m", "height_m", "ramp_m", "file", "width_m", "offset_m"}
 SPEEDS = {"start_kmh", "stop_kmh", "step_kmh", "list_kmh"}
 RUN = {"seeds", "method"}
 SOLVER = {"step_s", "run_in_s"}
@@ -143,6 +145,12 @@ RANGES: dict[str, Range] = {
     "road.event.length_m": Range(0.01, 100.0, "m", "length of an event along the road; the Regulations' shortest hump is 0.9 m"),
     "road.event.height_m": Range(-0.5, 0.5, "m", "hump height (UK: 25-100 mm), pothole depth (< 0), kerb"),
     "road.event.ramp_m": Range(0.005, 50.0, "m", "ramp of a flat-top table or edge of a pothole"),
+    "road.event.width_m": Range(0.5, 10.0, "m", "base width of a speed cushion; UK: 1.5-1.9 m"),
+    "road.event.offset_m": Range(-5.0, 5.0, "m", "wheel path from a cushion's centre line"),
+    "vehicle.tyre.radius_m": Range(0.1, 1.5, "m", "free tyre radius; 295/80 R22.5: 0.52 m"),
+    "vehicle.tyre.contact_length_m": Range(0.01, 1.0, "m", "tyre contact length"),
+    "vehicle.tyre.ellipse_order": Range(1.0, 10.0, "", "order of the cam's super-ellipse; MF-Swift default 1.8"),
+    "vehicle.tyre.cam_shift": Range(0.05, 2.0, "", "cam distance over contact length; MF-Swift default 0.8"),
     "speeds.kmh": Range(1.0, 300.0, "km/h", "speeds a road vehicle drives"),
     "speeds.step_kmh": Range(1e-3, 300.0, "km/h", "speed step"),
     "run.seeds": Range(0, 2 ** 63 - 1, "", "a 64-bit signed integer, as results files store it"),

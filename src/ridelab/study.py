@@ -254,11 +254,13 @@ def _parse_plain(data: dict, base_dir) -> Study:
     veh = _vehicle(_table(data, "vehicle"))
     dampers = _dampers(data.get("damper"), base_dir)
     road = _road(_table(data, "road"), base_dir)
-    contact = _table(data, "vehicle").get("contact", "point")
+    contact = _contact(_table(data, "vehicle"), veh)
     if isinstance(road, tuple):         # [[road.event]] (ridelab.events), on a random road or none
         road = _event_road(road[0], contact, veh, dampers, road[1])
-    elif contact != "point":
-        _contact(contact)
+    elif contact[0] != "point":
+        raise StudyError(f"vehicle.contact = {contact[0]!r}: an enveloping tyre applies to roads "
+                         "with [[road.event]] (a random road alone is taken with the point "
+                         "contact)")
     speeds = _speeds(_table(data, "speeds"))
     seeds, method = _run(_table(data, "run"))
     step, run_in = _solver(_table(data, "solver"))
@@ -726,13 +728,43 @@ def _resolve(f: str, base_dir) -> pathlib.Path:
     return p
 
 
-def _contact(contact) -> str:
-    from .events import CONTACTS
+def _contact(t: dict, veh: Vehicle) -> tuple:
+    """``[vehicle] contact`` and ``[vehicle.tyre]``: ``(name, TandemCam or None)`` (one line if bad)."""
+    from . import contact as ct
+    from .vehicle import G
 
-    if contact not in CONTACTS:
-        raise StudyError(f"vehicle.contact = {contact!r}: must be 'point' (the tyre on the road "
-                         "at one point; an enveloping tyre model is not built yet)")
-    return contact
+    name = t.get("contact", "point")
+    if name not in ct.CONTACTS:
+        raise StudyError(f"vehicle.contact = {name!r}: must be one of "
+                         f"{', '.join(map(repr, ct.CONTACTS))} (the tyre on the road at one "
+                         "point, or the tandem elliptical cam of Schmeitz)")
+    tyre = t.get("tyre", {})
+    if not isinstance(tyre, dict):
+        raise StudyError("[vehicle.tyre] must be a table (radius_m, contact_length_m, "
+                         "ellipse_order, cam_shift)")
+    _keys(tyre, schema.TYRE, "vehicle.tyre")
+    if name == "point":
+        if tyre:
+            raise StudyError("vehicle.tyre: only with contact = 'tandem-cam' (the point contact "
+                             "has no tyre geometry)")
+        return name, None
+    where = "vehicle.tyre"
+    r0 = _ranged(tyre, "radius_m", "vehicle.tyre.radius_m", where, ct.BUS_TYRE_RADIUS)
+    if "contact_length_m" in tyre:
+        length = _ranged(tyre, "contact_length_m", "vehicle.tyre.contact_length_m", where)
+    else:
+        delta = veh.total_mass * G / veh.k_t
+        if not delta < r0 / 2:
+            raise StudyError(f"vehicle.tyre.radius_m = {r0:g}: the static tyre deflection "
+                             f"{delta:g} m (W / k_t) must be below half of it; give "
+                             "contact_length_m")
+        length = ct.contact_length(r0, delta)
+    if not length < 2 * r0:
+        raise StudyError(f"vehicle.tyre.contact_length_m = {length:g}: must be below the tyre's "
+                         f"diameter 2 radius_m = {2 * r0:g} m")
+    order = _ranged(tyre, "ellipse_order", "vehicle.tyre.ellipse_order", where, ct.ELLIPSE_ORDER)
+    shift = _ranged(tyre, "cam_shift", "vehicle.tyre.cam_shift", where, ct.CAM_SHIFT)
+    return name, ct.TandemCam.for_tyre(r0, length, order, shift)
 
 
 def _events(t: dict, base_dir) -> list:
@@ -772,21 +804,28 @@ def _events(t: dict, base_dir) -> list:
         height = check("road.event.height_m", e["height_m"], f"{where}.height_m")
         ramp = None
         if "ramp_m" in e:
-            if typ not in ("flat-top", "pothole"):
-                raise StudyError(f"{where}.ramp_m: only for type = 'flat-top' or 'pothole'")
+            if typ not in ev.RAMPED:
+                raise StudyError(f"{where}.ramp_m: only for type = "
+                                 f"{', '.join(map(repr, ev.RAMPED))}")
             ramp = check("road.event.ramp_m", e["ramp_m"], f"{where}.ramp_m")
+        extra = {}
+        for k in ("width_m", "offset_m"):
+            if k in e:
+                if typ != "cushion":
+                    raise StudyError(f"{where}.{k}: only for type = 'cushion'")
+                extra[k] = check(f"road.event.{k}", e[k], f"{where}.{k}")
         try:
-            out.append(ev.Event(typ, at, length, height, ramp))
+            out.append(ev.Event(typ, at, length, height, ramp, **extra))
         except ValueError as err:
             raise StudyError(str(err).replace("road.event.", f"{where}.")) from None
     return out
 
 
-def _event_road(events: list, contact, veh: Vehicle, dampers, base=None) -> "EventRoad":
+def _event_road(events: list, contact: tuple, veh: Vehicle, dampers, base=None) -> "EventRoad":
     from .events import EventRoad, settle_time
 
     try:
-        return EventRoad(tuple(events), settle_time(veh, dampers), _contact(contact), base)
+        return EventRoad(tuple(events), settle_time(veh, dampers), contact[0], base, contact[1])
     except ValueError as e:
         raise StudyError(str(e)) from None
 
@@ -963,6 +1002,8 @@ def resolved(study: Study) -> dict:
     elif isinstance(r, EventRoad):
         out["road"] = {"random": False, "event": r.record()}
         out["vehicle"]["contact"] = r.contact
+        if r.cam is not None:
+            out["vehicle"]["tyre"] = dict(r.cam.tyre)
         if r.base is not None:
             out["road"] = {**_random_record(r.base), "random": True, "event": r.record()}
     else:
