@@ -516,3 +516,128 @@ def expected_metrics(model: LumpedModel, road: RoadSpec, speed: float, *,
         out["bva"] = out[f"bva_{first}_m_s2"]
         out["driver_rms"] = math.sqrt(var[f"a_{first}"])
     return out
+
+
+def case_metrics(cases, *, points_per_decade: int = POINTS_PER_DECADE):
+    """Spectral metrics of model cases (``run.method = "spectral"``): seed columns and per location.
+
+    The counterpart of :func:`ridelab.spectral.spectral_metrics` for the cases of a
+    model study (:attr:`ridelab.cases.Case.model`): each case's model with its
+    damper law per axle, the wheel inputs' cross-spectral density (wheelbase
+    delay, the case's cross-track coherence ``tracks``), the road's band at the
+    case's speed, analog Wk.  Exact for linear dampers; damper laws with
+    breakpoints are linearised at every station at once (:func:`linearise`,
+    approximate).
+
+    Parameters
+    ----------
+    cases : sequence of ridelab.cases.Case
+        Cases of one model layout on synthetic roads.
+    points_per_decade : int
+        Quadrature density.
+
+    Returns
+    -------
+    metrics : ndarray, shape (len(cases), len(ridelab.metrics.METRICS))
+        The seed's columns (see :mod:`ridelab.located`); ``crest_factor`` and the
+        peaks NaN (no spectral expectation), ``vdv`` ``(3 E[a_w^2]^2 T)^(1/4)``
+        for Gaussian responses, ``sdd_offset`` the static offset of the front
+        station's linearised law.
+    located : ridelab.located.Located
+        DVA and BVA per seat, SDD and TDL per station.
+    """
+    from .located import Located
+    from .metrics import LOCATED, METRICS
+    from .spectral import _check_road
+
+    cases = list(cases)
+    models = [c.lumped() for c in cases]
+    loc = Located.empty(models[0], len(cases))
+    out = np.full((len(cases), len(METRICS)), np.nan)
+    col = {k: i for i, k in enumerate(METRICS)}
+    cache: dict = {}
+    for i, (c, model) in enumerate(zip(cases, models)):
+        _check_road(c.road)
+        key = (c.road, c.speed)
+        if key not in cache:
+            cache[key] = road_excitation(c.road, c.speed, points_per_decade=points_per_decade)
+        exc = cache[key]
+        lin = linearise(model, exc, c.speed, coherence=c.tracks, waviness=c.road.waviness)
+        var = response_variances(model, exc, c.speed, coherence=c.tracks,
+                                 waviness=c.road.waviness, c_s=lin.c_eq)
+        for j, s in enumerate(model.seats):
+            loc.seat[i, j, LOCATED["seat"].index("dva")] = math.sqrt(var[f"aw_{s.name}"])
+            loc.seat[i, j, LOCATED["seat"].index("bva")] = math.sqrt(var[f"bva_{s.name}"])
+        for j, st in enumerate(model.stations):
+            loc.axle[i, j, LOCATED["axle"].index("sdd")] = math.sqrt(var[f"sdd_{st.name}"]
+                                                                     + lin.sdd_mean[j] ** 2)
+            loc.axle[i, j, LOCATED["axle"].index("tdl")] = math.sqrt(var[f"tdl_{st.name}"])
+        if model.seats:
+            first = model.seats[0].name
+            aw2 = var[f"aw_{first}"]
+            out[i, col["dva"]] = math.sqrt(aw2)
+            out[i, col["bva"]] = math.sqrt(var[f"bva_{first}"])
+            out[i, col["driver_rms"]] = math.sqrt(var[f"a_{first}"])
+            if exc.duration is not None:      # E[a^4] = 3 sigma^4 for a Gaussian response
+                out[i, col["vdv"]] = (3.0 * aw2 ** 2 * exc.duration) ** 0.25
+        else:
+            out[i, col["bva"]] = math.sqrt(var["a_z"])
+        out[i, col["sdd"]] = loc.axle[i, 0, LOCATED["axle"].index("sdd")]
+        out[i, col["tdl"]] = loc.axle[i, 0, LOCATED["axle"].index("tdl")]
+        out[i, col["sdd_offset"]] = lin.sdd_mean[0]
+    return out, loc
+
+
+def seat_map(model: LumpedModel, excitation: Excitation, speed: float, xs, *, y: float = 0.0,
+             seat=None, coherence: str = "isotropic", waviness: float = 2.0, c_s=None,
+             fs: float | None = None) -> np.ndarray:
+    """DVA of a virtual seat at each body position ``xs``: the comfort map along the body.
+
+    The virtual seat has the parameters of ``seat`` (default the model's first) and
+    sits at ``(x, y)``; its reaction on the body is neglected (a seat of 100 kg on a
+    body of several tonnes), so its acceleration is the body point's times the seat
+    transmissibility ``(k_d + i w c_d) / (k_d - w^2 m_d + i w c_d)``, Wk-weighted
+    (ISO 2631-1), and its variance the sum over the inputs' cross-spectral density as
+    in :func:`response_variances`.
+
+    Parameters
+    ----------
+    model : LumpedModel
+        The model.
+    excitation : Excitation
+        The one-track road.
+    speed : float
+        Forward speed, m/s.
+    xs : array_like
+        Positions ahead of the centre of gravity, m.
+    y : float
+        Lateral position, m (``"full"``).
+    seat : ridelab.models.Seat, optional
+        The seat's parameters (default: the model's first seat).
+    coherence : str
+        One of :data:`COHERENCES`.
+    waviness : float
+        PSD exponent for ``"isotropic"``.
+    c_s : float or array_like, optional
+        Suspension damping coefficients, N*s/m.
+    fs : float, optional
+        Sampling rate of the digital Wk weighting; ``None``: analog Wk.
+
+    Returns
+    -------
+    ndarray, shape (len(xs),)
+        Wk-weighted r.m.s. seat acceleration, m/s^2.
+    """
+    seat = seat if seat is not None else model.seats[0]
+    f = np.asarray(excitation.f, dtype=float)
+    w = 2 * np.pi * f
+    H = transfer_matrix(model, f, c_s)
+    R = input_csd(model, f, speed, coherence, waviness)
+    T = (seat.k_d + 1j * w * seat.c_d) / (seat.k_d - w ** 2 * seat.m_d + 1j * w * seat.c_d)
+    g0 = -(w ** 2) * T * wk_weighting(f, fs)
+    out = []
+    for x in np.atleast_1d(np.asarray(xs, dtype=float)):
+        g = g0[:, None] * np.einsum("d,fdj->fj", model.body_row(x, y), H)
+        out.append(math.sqrt(np.sum(excitation.q * np.real(
+            np.einsum("fj,fjl,fl->f", g, R, np.conj(g))))))
+    return np.asarray(out)
