@@ -115,14 +115,15 @@ def plain_cases(study, case: str | None = None) -> list[Case]:
     speeds = [(float(v), float(round(v * 3.6, 9))) for v in study.speeds]
     seeds = [int(s) for s in study.seeds]
     model = getattr(study, "model", None)
+    nl = getattr(study, "nonlinear", None)       # [vehicle] lift_off, [vehicle.stops]
     if model is None:
         return [Case(study.vehicle, d, study.road, v, s, study.step, study.run_in,
-                     {**head, "damper": d.name, "speed_kmh": kmh, "seed": s})
+                     {**head, "damper": d.name, "speed_kmh": kmh, "seed": s}, nonlinear=nl)
                 for d in study.dampers for v, kmh in speeds for s in seeds]
     rears = study.rear_dampers or (None,) * len(study.dampers)
     return [Case(study.vehicle, d, study.road, v, s, study.step, study.run_in,
                  {**head, "damper": d.name, "speed_kmh": kmh, "seed": s}, model=model,
-                 rear_damper=r, tracks=study.tracks)
+                 rear_damper=r, tracks=study.tracks, nonlinear=nl)
             for d, r in zip(study.dampers, rears) for v, kmh in speeds for s in seeds]
 
 

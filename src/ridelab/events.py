@@ -511,7 +511,9 @@ def crossing_metrics(case, hist: np.ndarray, h: float, y: np.ndarray, yd: np.nda
         :func:`ridelab.iso2631.mtvv`; NaN for a run shorter than 1 s), peak
         ``|a_w|``, peak ``|a_d|``, peak ``|a_s|``, peak compression ``max(x_u - x_s)``, peak rebound
         ``max(x_s - x_u)``, largest and smallest tyre load ``W + k_t (y - x_u) +
-        c_t (dy/dt - v_u)`` (N; eq. (1) of the seed paper, ``W`` the static load).
+        c_t (dy/dt - v_u)`` (N; eq. (1) of the seed paper, ``W`` the static load)
+        and the time with a load ``<= 0`` (s: where the linear tyre would pull the
+        road; ``h`` times the steps).
     """
     from . import iso2631
     from .vehicle import G
@@ -532,7 +534,63 @@ def crossing_metrics(case, hist: np.ndarray, h: float, y: np.ndarray, yd: np.nda
         float(np.max(defl)),
         float(np.max(load)),
         float(np.min(load)),
+        h * float(np.count_nonzero(load <= 0)),
     ])
+
+
+def _multi_columns(case, hist: np.ndarray, cols: tuple) -> dict:
+    """The seed-path history quantities of a :mod:`ridelab.multibody` history (its first seat
+    and station: the quarter bus of a study with nonlinear options)."""
+    ix = {c: i for i, c in enumerate(cols)}
+    seat = next(c[len("a_w_"):] for c in cols if c.startswith("a_w_"))
+    st = next(c[len("defl_"):] for c in cols if c.startswith("defl_"))
+    g = lambda name: hist[:, ix[name]]      # noqa: E731
+    return {"a_d": g(f"a_d_{seat}"), "a_w": g(f"a_w_{seat}"), "a_s": g(f"a_s_{seat}"),
+            "defl": g(f"defl_{st}"), "load": g(f"tyre_n_{st}"), "road": g(f"road_{st}")}
+
+
+def multi_crossing(case, hist: np.ndarray, cols: tuple, h: float, tyre_min: float,
+                   off_s: float) -> tuple[np.ndarray, dict]:
+    """Transient metrics and history columns of a crossing run by :mod:`ridelab.multibody`
+    (a case with nonlinear options: unilateral tyre, bump and rebound stops).
+
+    Parameters
+    ----------
+    case : ridelab.cases.Case
+        The simulation.
+    hist : ndarray, shape (n, len(cols))
+        Its history at every recorded step (:func:`ridelab.multibody.simulate`).
+    cols : tuple of str
+        The history's columns (:func:`ridelab.multibody.hist_columns`).
+    h : float
+        The RK4 step, s.
+    tyre_min, off_s : float
+        The kernel's smallest tyre load (N) and time off the road (s) of the
+        first station (``MultiOut.station["tyre_min_n"]``, ``["off_s"]``).
+
+    Returns
+    -------
+    transient : ndarray, shape (len(TRANSIENT),)
+        As :func:`crossing_metrics`: the tyre load is the kernel's (with a
+        unilateral tyre never below 0), travel from its deflection ``d`` (> 0 in
+        extension, the seed's ``x_s - x_u``).
+    history : dict of ndarray
+        :data:`HISTORY_COLUMNS`.
+    """
+    from . import iso2631
+
+    q = _multi_columns(case, hist, cols)
+    aw = q["a_w"]
+    mtvv = iso2631.mtvv(aw, 1.0 / h) if aw.size * h >= 1.0 else math.nan
+    tr = np.array([mtvv, float(np.max(np.abs(aw))), float(np.max(np.abs(q["a_d"]))),
+                   float(np.max(np.abs(q["a_s"]))), float(np.max(-q["defl"])),
+                   float(np.max(q["defl"])), float(np.max(q["load"])), float(tyre_min),
+                   float(off_s)])
+    t = h * np.arange(hist.shape[0])
+    hd = dict(zip(HISTORY_COLUMNS, (t, t * case.speed, q["road"].copy(), q["a_d"].copy(),
+                                    aw.copy(), q["a_s"].copy(), q["defl"].copy(),
+                                    q["load"].copy())))
+    return tr, hd
 
 
 #: Columns of a crossing's time history (crossings.csv of an event run), SI units.
@@ -632,7 +690,18 @@ def run_crossings(cases, histories: bool = False):
     out = np.empty((len(cases), len(METRICS)))
     extra = np.empty((len(cases), len(TRANSIENT)))
     saved = [None] * len(cases)
-    for idx in engine.plan(cases):
+    from .cases import is_multibody
+
+    multi = [i for i, c in enumerate(cases) if is_multibody(c)]
+    if multi:        # nonlinear options: ridelab.multibody, its own history
+        from . import multi_engine
+
+        sub = [cases[i] for i in multi]
+        for idx in multi_engine.plan(sub):
+            _multi_batch(sub, idx, [multi[j] for j in idx], out, extra, saved)
+    rest = [i for i in range(len(cases)) if i not in set(multi)]
+    for idx in engine.plan([cases[i] for i in rest]):
+        idx = [rest[j] for j in idx]
         batch = [cases[i] for i in idx]
         m, grids, hist = engine.run_batch(batch, history_every=1)
         R = max(g.n_run_in for g in grids)
@@ -644,6 +713,21 @@ def run_crossings(cases, histories: bool = False):
             if histories:
                 saved[i] = (hl, grids[l].h, crossing_history(cases[i], hl, grids[l].h, y, yd))
     return (out, extra, saved) if histories else (out, extra)
+
+
+def _multi_batch(sub, idx, where, out, extra, saved) -> None:
+    """One batch of crossings with nonlinear options through :func:`ridelab.multi_engine.run_batch`:
+    ``sub[idx]`` are the cases, ``where`` their rows in ``out``, ``extra`` and ``saved``."""
+    from .multi_engine import run_batch
+
+    m, _, grids, mo = run_batch([sub[i] for i in idx], history_every=1)
+    for l, (i, w) in enumerate(zip(idx, where)):
+        g = grids[l]
+        hl = mo.hist[l, :g.n_rec]
+        out[w] = m[l]
+        extra[w], hd = multi_crossing(sub[i], hl, mo.hist_columns, g.h,
+                                      mo.station["tyre_min_n"][l, 0], mo.station["off_s"][l, 0])
+        saved[w] = (hl, g.h, hd)
 
 
 def crossing_figure(histories, speed_kmh: float | None = None):

@@ -161,6 +161,9 @@ _TRANSIENT = (
     Metric("tyre_load_min", "tyre_load_min_n", "N", "N", "minimum tyre load",
            "min tyre load", "smallest tyre load (static plus dynamic; below 0 the tyre would "
            "pull the road: it has left it)", "kN", 1e-3),
+    Metric("tyre_off", "tyre_off_s", "s", "s", "time the tyre is off the road",
+           "time off road", "time with no tyre load (with the linear tyre: with a load <= 0, "
+           "where it would pull the road)", "s"),
 )
 
 #: Every metric by key, in the order of the engine's output columns.

@@ -400,8 +400,13 @@ class Results:
             return ""
         where = "; ".join(f"{d} at {', '.join(f'{v:g}' for v in sp[:6])}"
                           f"{' ...' if sp.size > 6 else ''} km/h" for d, sp in lift.items())
+        nl = getattr(self.study, "nonlinear", None)
+        if nl is not None and nl.unilateral:        # [vehicle] lift_off = true (issue 14)
+            return ("the wheel left the road (the unilateral tyre of vehicle.lift_off: no tyre "
+                    f"load while it is off): {where}")
         return ("the dynamic tyre load reached the static load (peak TDL >= 1), so the wheel may "
-                f"leave the road, where the linear tyre model does not hold: {where}")
+                f"leave the road, where the linear tyre model does not hold (vehicle.lift_off = "
+                f"true models it): {where}")
 
     def __eq__(self, other) -> bool:
         """Same labels, same values (bit for bit, NaN equal to NaN), method and approximations,
@@ -537,6 +542,10 @@ class Results:
                                  {"units": unit, "long_name": f"{long}, half-width of the 95% "
                                                               "confidence interval of the mean "
                                                               "(Student t)"})
+        if self.transient is not None:   # an event study's transient metrics (ridelab.events)
+            for k, m in enumerate(TRANSIENT):
+                t = TRANSIENT_METRIC[m]
+                data[m] = (dims, self.transient[..., k], {"units": t.cf_unit, "long_name": t.label})
         data["n_seeds"] = (STAT_DIMS, st["n"][..., 0].astype(np.int32),
                            {"units": "1", "long_name": "seeds with a result"})
         data["simulated"] = (dims, self.present.astype(np.int8),

@@ -41,8 +41,11 @@ TOP = {"name", "description", "vehicle", "damper", "road", "speeds", "run", "sol
        "grid", "case", "pareto",   # these three: ridelab.grid
        "optimise"}                 # ridelab.optimise (`ridelab run` runs the base study)
 VEHICLE = {"preset", "m_u", "m_s", "m_d", "k_t", "c_t", "k_s", "k_d", "c_d", "contact", "tyre",
+           "lift_off", "stops",   # nonlinear options (issue 14, ridelab.multibody)
            # the vertical models of issue 13 (ridelab.models)
            "model", "i_y", "a_m", "b_m", "i_x", "track_m", "front", "rear", "seat"}
+#: Keys of ``[vehicle.stops]`` (bump and rebound stops, ridelab.multibody.Stop).
+STOPS = {"bump_m", "rebound_m", "k_n_m", "c_n_s_m"}
 #: Keys of ``[vehicle.tyre]`` (the enveloping tyre, ridelab.contact).
 TYRE = {"radius_m", "contact_length_m", "ellipse_order", "cam_shift"}
 #: Keys of ``[vehicle.front]`` / ``[vehicle.rear]`` (a whole axle, ridelab.models.Axle).
@@ -160,6 +163,10 @@ RANGES: dict[str, Range] = {
     "road.event.ramp_m": Range(0.005, 50.0, "m", "ramp of a flat-top table or edge of a pothole"),
     "road.event.width_m": Range(0.5, 10.0, "m", "base width of a speed cushion; UK: 1.5-1.9 m"),
     "road.event.offset_m": Range(-5.0, 5.0, "m", "wheel path from a cushion's centre line"),
+    "vehicle.stops.bump_m": Range(0.0, 1.0, "m", "free suspension travel in compression from static to the bump stop"),
+    "vehicle.stops.rebound_m": Range(0.0, 1.0, "m", "free suspension travel in extension from static to the rebound stop"),
+    "vehicle.stops.k_n_m": Range(1e3, 1e9, "N/m", "stop stiffness beyond its clearance"),
+    "vehicle.stops.c_n_s_m": Range(0.0, 1e6, "N*s/m", "stop damping while engaged"),
     "vehicle.tyre.radius_m": Range(0.1, 1.5, "m", "free tyre radius; 295/80 R22.5: 0.52 m"),
     "vehicle.tyre.contact_length_m": Range(0.01, 1.0, "m", "tyre contact length"),
     "vehicle.tyre.ellipse_order": Range(1.0, 10.0, "", "order of the cam's super-ellipse; MF-Swift default 1.8"),

@@ -107,6 +107,11 @@ class Study:
     tracks : str
         Cross-track coherence of a ``"full"`` model's left and right wheels
         (``road.tracks``: ``"isotropic"``, ``"identical"``, ``"independent"``).
+    nonlinear : ridelab.multibody.Nonlinear or None
+        ``[vehicle] lift_off = true`` (a unilateral tyre: it cannot pull the road)
+        and ``[vehicle.stops]`` (bump and rebound stops at every wheel station);
+        its cases run through :mod:`ridelab.multibody`.  None (the default, the
+        seed study): the linear springs.
     """
 
     name: str
@@ -131,6 +136,9 @@ class Study:
     rear_dampers: tuple = ()
     #: Cross-track coherence of a full model (road.tracks).
     tracks: str = "isotropic"
+    #: Nonlinear options (ridelab.multibody.Nonlinear: [vehicle] lift_off, [vehicle.stops]);
+    #: None: the linear springs of the seed (its own path).
+    nonlinear: object = None
 
     def __post_init__(self):
         for k in ("dampers", "seeds", "rear_dampers"):   # lists from Python are taken as tuples
@@ -298,10 +306,14 @@ def _parse_plain(data: dict, base_dir) -> Study:
     step, run_in = _solver(_table(data, "solver"))
     if isinstance(road, MeasuredRoad) and method == "spectral":
         raise StudyError("run.method = 'spectral' needs a random road (road.class), not road.profile")
+    nonlinear = _nonlinear(_table(data, "vehicle"), veh, spec)
+    if nonlinear is not None and method == "spectral":
+        raise StudyError("run.method = 'spectral': the frequency domain is linear; "
+                         "vehicle.lift_off and [vehicle.stops] need 'time'")
     study = Study(name, veh, tuple(dampers), road, speeds, tuple(seeds), method, step, run_in,
                   str(data.get("description", "")), {}, base_dir, model=spec,
                   rear_dampers=tuple(rears) if any(r is not None for r in rears) else (),
-                  tracks=tracks)
+                  tracks=tracks, nonlinear=nonlinear)
     if isinstance(road, MeasuredRoad):
         _check_profile_length(study)
     return study.replace(source=resolved(study))
@@ -543,6 +555,15 @@ def validate(study: Study) -> None:
     elif isinstance(road, EventRoad) and road.base is not None:
         _road_checks(road.base, speeds)
     _api_seeds(s.seeds)
+    if s.nonlinear is not None:
+        from .multibody import Nonlinear
+
+        if not isinstance(s.nonlinear, Nonlinear):
+            raise StudyError(f"nonlinear = {s.nonlinear!r}: must be a ridelab.multibody.Nonlinear "
+                             "or None")
+        if s.method == "spectral":
+            raise StudyError("method (run.method) = 'spectral': the frequency domain is linear; "
+                             "nonlinear options (lift_off, stops) need 'time'")
     if s.method not in schema.METHODS:
         raise StudyError(f"method (run.method) = {s.method!r}: must be 'time' or 'spectral'")
     if isinstance(road, MeasuredRoad) and s.method == "spectral":
@@ -1122,6 +1143,62 @@ def _contact(t: dict, veh: Vehicle) -> tuple:
     return name, ct.TandemCam.for_tyre(r0, length, order, shift)
 
 
+def _nonlinear(t: dict, veh: Vehicle, spec):
+    """``[vehicle] lift_off`` and ``[vehicle.stops]`` as a :class:`ridelab.multibody.Nonlinear`,
+    or None when both are off (one line if bad)."""
+    lift = t.get("lift_off", False)
+    if not isinstance(lift, bool):
+        raise StudyError(f"vehicle.lift_off = {lift!r}: must be true (a tyre that cannot pull "
+                         "the road: it lifts off) or false (the linear tyre)")
+    st = t.get("stops")
+    if st is None and not lift:
+        return None
+    from .multibody import Nonlinear, Stop
+
+    stops = ()
+    if st is not None:
+        if not isinstance(st, dict):
+            raise StudyError("[vehicle.stops] must be a table (bump_m, rebound_m, k_n_m, c_n_s_m)")
+        _keys(st, schema.STOPS, "vehicle.stops")
+        if "k_n_m" not in st or not {"bump_m", "rebound_m"} & set(st):
+            raise StudyError("vehicle.stops: needs k_n_m and bump_m, rebound_m or both (free "
+                             "travel from static, m; a side left out has no stop)")
+        w = "vehicle.stops"
+        bump = _ranged(st, "bump_m", "vehicle.stops.bump_m", w) if "bump_m" in st else math.inf
+        reb = (_ranged(st, "rebound_m", "vehicle.stops.rebound_m", w) if "rebound_m" in st
+               else math.inf)
+        k = _ranged(st, "k_n_m", "vehicle.stops.k_n_m", w)
+        c = _ranged(st, "c_n_s_m", "vehicle.stops.c_n_s_m", w, 0.0)
+        # the stop's rate must stay within the automatic step's reach (as schema.check_rate)
+        m_u = min([veh.m_u] + ([] if spec is None else [a.m_u for a in _spec_axles(spec)]))
+        k_t = max([veh.k_t] + ([] if spec is None else [a.k_t for a in _spec_axles(spec)]))
+        rate = math.sqrt((k + k_t) / m_u) / (2 * math.pi)
+        if rate > schema.MAX_RATE_HZ:
+            raise StudyError(f"vehicle.stops.k_n_m = {k:g}: the wheel on its stop would "
+                             f"vibrate at {rate:.4g} Hz, above {schema.MAX_RATE_HZ:g} Hz (the "
+                             "automatic RK4 step follows modes up to it); give a softer stop")
+        n = 1 if spec is None else len(spec.build(1.0).stations)
+        stops = (Stop(bump, reb, k, c),) * n
+    return Nonlinear(unilateral=lift, stops=stops)
+
+
+def _spec_axles(spec) -> list:
+    """The axles of a model spec (ridelab.models.VehicleSpec: front, rear when present)."""
+    return [a for a in (getattr(spec, "front", None), getattr(spec, "rear", None))
+            if a is not None]
+
+
+def _nonlinear_record(nl) -> dict:
+    """``lift_off`` and ``stops`` of the resolved study (study.toml)."""
+    out: dict = {"lift_off": bool(nl.unilateral)}
+    s = next((x for x in nl.stops if x is not None), None)
+    if s is not None:
+        out["stops"] = {k: v for k, v in (("bump_m", s.bump_m), ("rebound_m", s.rebound_m))
+                        if math.isfinite(v)}
+        out["stops"].update(k_n_m=s.k, c_n_s_m=s.c)
+    return out
+
+
 def _events(t: dict, base_dir) -> list:
     """The ``[[road.event]]`` tables of a ``random = false`` road, as events (one line if bad)."""
     from . import events as ev
@@ -1374,6 +1451,8 @@ def resolved(study: Study) -> dict:
         out["road"] = _random_record(r)
     if study.model is not None and study.model.model == "full" and not isinstance(r, MeasuredRoad):
         out["road"]["tracks"] = study.tracks
+    if study.nonlinear is not None:
+        out["vehicle"].update(_nonlinear_record(study.nonlinear))
     out["speeds"] = {"list_kmh": [float(round(v, 9)) for v in study.speeds_kmh]}
     out["run"] = {"seeds": list(study.seeds), "method": study.method}
     out["solver"] = {"step_s": "auto" if study.step is None else study.step,

@@ -807,8 +807,8 @@ class _Report:
             where = f"{t['damper'][i]} at {t['speed_kmh'][i]:g} km/h"
             if t["crest_factor"][i] > 9:
                 high.append(where)
-            if t["tyre_load_min_n"][i] < 0:
-                off.append(where)
+            if t["tyre_load_min_n"][i] < 0 or t["tyre_off_s"][i] > 0:
+                off.append(f"{where}: {t['tyre_off_s'][i]:.3g} s")
         out = ["<p>Each crossing over the whole run: VDV of the Wk-weighted driver acceleration "
                "(ISO 2631-1 6.3.2), MTVV (1 s running r.m.s., 6.3.1), peaks, suspension travel "
                "each way and the tyre load (static plus dynamic).</p>"]
@@ -816,11 +816,17 @@ class _Report:
             out.append("<p><b>Crest factor above 9</b> (" + _e("; ".join(high)) + "): the r.m.s. "
                        "(DVA) underestimates these crossings (ISO 2631-1 6.3); read VDV and MTVV "
                        "instead.</p>")
-        if off:
-            out.append("<p><b>Tyre load below zero</b> (" + _e("; ".join(off)) + "): the wheel "
-                       "would leave the road. The model's tyre is a linear spring both ways (a "
-                       "tyre that cannot pull the road is not built yet), so the motion after "
-                       "lift-off is not physical.</p>")
+        nl = getattr(self.study, "nonlinear", None)
+        if off and nl is not None and nl.unilateral:
+            out.append("<p><b>The tyre left the road</b> (" + _e("; ".join(off)) + " off the "
+                       "road): the tyre cannot pull the road (<code>vehicle.lift_off = true</code>), "
+                       "so the wheel flew with no tyre load until it landed.</p>")
+        elif off:
+            out.append("<p><b>Tyre load below zero</b> (" + _e("; ".join(off)) + " with a load "
+                       "&le; 0): the wheel would leave the road. The model's tyre is a linear "
+                       "spring both ways, so the motion after lift-off is not physical; "
+                       "<code>[vehicle] lift_off = true</code> gives a tyre that cannot pull the "
+                       "road.</p>")
         out.append(_table(["damper", "speed [km/h]"] + [_e(h) for _, h, _ in keys], rows,
                           left=1))
         hist = getattr(self.r, "histories", None)
