@@ -131,8 +131,9 @@ def test_contact_and_random_refused_in_one_line():
     d = _study()
     d["road"]["profile"] = "road.csv"
     del d["road"]["random"]
-    with pytest.raises(StudyError, match="road.event: events cannot be added to road.profile"):
-        parse_study(d, None)
+    with pytest.raises(StudyError, match="road.profile") as e:     # events on a measured road:
+        parse_study(d, None)                    # allowed (test_events_contact), the file missing
+    assert "\n" not in str(e.value)
     d = _study()
     d["road"]["class"] = "C"
     with pytest.raises(StudyError, match="cannot be combined with random = false"):

@@ -267,3 +267,61 @@ def test_ridge_is_a_bar_with_short_edges_and_parses():
     d["road"]["event"][0]["width_m"] = 1.0
     with pytest.raises(StudyError, match=r"road.event\[0\].width_m: only for type = 'cushion'"):
         parse_study(d, None)
+
+
+# ----------------------------------------------------------------------------- measured roads
+def _profile_csv(tmp_path):
+    x = np.arange(0.0, 40.0001, 0.05)
+    e = 0.004 * np.sin(2 * np.pi * x / 7.3) + 0.002 * np.sin(2 * np.pi * x / 1.9)
+    p = tmp_path / "prof.csv"
+    p.write_text("distance_m,elevation_m\n" + "".join(f"{a:.4f},{b:.6f}\n" for a, b in zip(x, e)),
+                 encoding="utf-8")
+    return p
+
+
+def test_event_added_to_a_measured_profile(tmp_path):
+    from ridelab import engine
+    from ridelab.events import run_crossings
+    from ridelab.road import MeasuredRoad
+
+    d = copy.deepcopy(_POT)
+    d["vehicle"]["contact"] = "point"
+    d["road"] = {"profile": str(_profile_csv(tmp_path)), "event": _POT["road"]["event"]}
+    s = parse_study(d, None)
+    assert isinstance(s.road.base, MeasuredRoad) and s.road.measured
+    c = s.cases()[0]
+    g = engine.time_grid(c, None)
+    # the run is the profile's length (the last step within one step of its end)
+    assert abs(g.n_rec * g.h * c.speed - s.road.base.length) <= g.h * c.speed
+    # the step resolves the pothole's 10 mm edges (50 steps) and the profile (10 per spacing)
+    assert g.h <= min(0.01 / (50 * c.speed), 0.05 / (10 * c.speed)) * (1 + 1e-12)
+    y, yd = road_under(c, g.h, g.n_rec)
+    # the wheel's input is the profile's spline plus the pothole, sampled where the kernel does
+    x = c.speed * g.h * np.arange(g.n_rec)
+    inside = x <= s.road.base.length
+    yb, db = s.road.base.sample(0.0, c.speed * g.h, int(inside.sum()))
+    ye, de = s.road.events[0].shape(x[inside] - 5.0)
+    np.testing.assert_allclose(y[inside], yb + ye, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(yd[inside], (db + de) * c.speed, rtol=1e-12, atol=1e-12)
+    m, t = run_crossings(s.cases())
+    assert np.all(np.isfinite(m)) and np.all(np.isfinite(t[:, 1:]))
+    again = parse_study({**s.source, "name": "again"}, None)
+    assert again.road.events == s.road.events and again.road.base.source == s.road.base.source
+    assert np.array_equal(again.road.base.elevation, s.road.base.elevation)
+
+
+def test_road_figure_of_event_studies(tmp_path):
+    from ridelab import plots
+
+    flat = parse_study(_pot(), None)
+    fig = plots.road_figure(flat.road, 1, 20.0)
+    a1, a2 = fig.axes[:2]
+    assert "flat road" in a1.get_title()
+    assert len(a2.lines) == 2            # the lower half: the road and the cam's effective road
+    d = _pot("point")
+    d["road"] = {"class": "C", "length_m": 100.0, "event": _POT["road"]["event"]}
+    rnd = parse_study(d, None)
+    fig = plots.road_figure(rnd.road, 1, 20.0)
+    a1, a2 = fig.axes[:2]
+    assert "flat" not in a1.get_title() and "class C" in a1.get_title()
+    assert len(a2.lines) == 1 and a2.lines[0].get_xydata().shape[0] > 10

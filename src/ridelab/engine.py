@@ -201,8 +201,9 @@ def time_grid(case: Case, waves: Waves | None) -> Grid:
 
 
 def _base(road):
-    """The random road under an event road's events (the road itself otherwise)."""
-    if isinstance(road, EventRoad) and road.base is not None:
+    """The random road under an event road's events (the road itself otherwise: also an event
+    road on a measured profile, which EventRoad.input samples with its events)."""
+    if isinstance(road, EventRoad) and isinstance(road.base, RoadSpec):
         return road.base
     return road
 

@@ -306,10 +306,12 @@ class EventRoad:
         times of the slowest mode, :func:`settle_time`).
     contact : str
         Tyre contact model, one of :data:`CONTACTS`.
-    base : ridelab.road.RoadSpec, optional
-        The random road the events are added to (``[road] random = true``); its
-        run-in, steady start and length are the random road's, and the events
-        must lie within its length.  None: a flat road (``random = false``).
+    base : ridelab.road.RoadSpec or ridelab.road.MeasuredRoad, optional
+        The random road the events are added to (``[road] random = true``; its
+        run-in, steady start and length are the random road's), or a measured
+        profile (``[road] profile`` with ``[[road.event]]``: the crossing starts at
+        rest on its first elevation and runs its length); the events must lie
+        within its length.  None: a flat road (``random = false``).
     cam : ridelab.contact.TandemCam, optional
         The enveloping model of ``contact = "tandem-cam"`` (None for the point
         contact).
@@ -333,6 +335,11 @@ class EventRoad:
         if self.base is not None and self.end_m > self.base.length:
             raise ValueError(f"road.event: the last event ends at {self.end_m:g} m, beyond "
                              f"road.length_m = {self.base.length:g} m (the recorded road)")
+
+    @property
+    def measured(self) -> bool:
+        """Whether the events lie on a measured profile (``base`` a MeasuredRoad)."""
+        return self.base is not None and not hasattr(self.base, "waves")
 
     @property
     def end_m(self) -> float:
@@ -427,6 +434,9 @@ class EventRoad:
         if waves is None:
             y, d = self.sample(xs, dx, n)
             yd = d * speed
+            if self.measured:                  # a measured profile under the events
+                yb, db = self._measured(xs, dx, n)
+                y, yd = yb + y, (db + d) * speed
         else:
             y, yd = np.empty(n), np.empty(n)
             waves.sample_into(xs, dx, speed, y, yd)
@@ -436,6 +446,23 @@ class EventRoad:
         if self.cam is not None:
             y, yd = _contact.envelop(self.cam, y, dx, speed)
         return y[m:m + count], yd[m:m + count]
+
+    def _measured(self, x0: float, dx: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """The measured profile under the events on ``x0 + j dx``, held level at its end
+        elevations beyond its ends (the cams' margin, and the last step's half-steps, at most
+        one step past the end)."""
+        L = self.base.length
+        j0 = min(n, max(0, int(math.ceil(-x0 / dx - 1e-9))))
+        j1 = max(j0, min(n, int(math.floor((L - x0) / dx + 1e-9)) + 1))
+        y, d = np.empty(n), np.zeros(n)
+        if j1 > j0:
+            yi, di = self.base.sample(max(0.0, x0 + j0 * dx), dx, j1 - j0)
+            y[j0:j1], d[j0:j1] = yi, di
+            y[:j0], y[j1:] = yi[0], yi[-1]
+        else:
+            y[:] = self.base.sample(0.0, dx, 1)[0][0] if x0 < 0 else self.base.sample(
+                L, dx, 1)[0][0]
+        return y, d
 
     def record(self) -> list[dict]:
         """The events as TOML-ready tables (study.toml)."""
@@ -485,7 +512,10 @@ def step_for(road: EventRoad, speed: float) -> float:
     speed : float
         Forward speed, m/s.
     """
-    return road.feature_m / (STEPS_PER_EVENT * speed)
+    h = road.feature_m / (STEPS_PER_EVENT * speed)
+    if road.measured:     # and the profile's own rule: 10 steps per sample spacing (engine.py)
+        h = min(h, float(np.min(np.diff(road.base.distance))) / (10 * speed))
+    return h
 
 
 def crossing_metrics(case, hist: np.ndarray, h: float, y: np.ndarray, yd: np.ndarray) -> np.ndarray:
@@ -652,7 +682,7 @@ def road_under(case, h: float, n_rec: int, run_in_steps: int = 0):
     v, road, R = case.speed, case.road, run_in_steps
     dx = v * h / 2
     count = 2 * (R + n_rec) + 1
-    if road.base is None:
+    if road.base is None or road.measured:
         y, yd = road.input(0.0, dx, count, v)
     else:
         y, yd = road.input(-R * h * v, dx, count, v, road.base.waves(case.seed, v))

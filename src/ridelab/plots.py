@@ -357,7 +357,7 @@ def _event_road_figure(plt, fig, axes, road, seed: int, v: float):
     from dataclasses import replace
 
     a1, a2 = axes
-    waves = None if road.base is None else road.base.waves(seed, v)
+    waves = None if road.base is None or road.measured else road.base.waves(seed, v)
     point = replace(road, contact="point", cam=None)
     dx = min(road.feature_m / 20, 0.01)
     x = np.arange(0.0, road.length + dx / 2, dx)
@@ -366,6 +366,9 @@ def _event_road_figure(plt, fig, axes, road, seed: int, v: float):
         a1.axvspan(e.at_m, e.end_m, color="C1", alpha=0.15, lw=0)
     if road.base is None:
         title = f"{len(road.events)} road event(s) on a flat road"
+    elif road.measured:
+        title = (f"{len(road.events)} road event(s) (shaded) on the measured profile "
+                 f"{pathlib.Path(road.base.source).name}")
     else:
         b = road.base
         title = (f"{len(road.events)} road event(s) (shaded) on ISO 8608 class {b.road_class}, "

@@ -402,8 +402,9 @@ class Results:
                           f"{' ...' if sp.size > 6 else ''} km/h" for d, sp in lift.items())
         nl = getattr(self.study, "nonlinear", None)
         if nl is not None and nl.unilateral:        # [vehicle] lift_off = true (issue 14)
-            return ("the wheel left the road (the unilateral tyre of vehicle.lift_off: no tyre "
-                    f"load while it is off): {where}")
+            return ("the dynamic tyre load reached the static load (peak TDL >= 1): with the "
+                    "unilateral tyre of vehicle.lift_off the wheel leaves the road rather than "
+                    f"pull it (no tyre load while it is off): {where}")
         return ("the dynamic tyre load reached the static load (peak TDL >= 1), so the wheel may "
                 f"leave the road, where the linear tyre model does not hold (vehicle.lift_off = "
                 f"true models it): {where}")

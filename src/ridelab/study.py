@@ -527,9 +527,12 @@ def validate(study: Study) -> None:
     elif isinstance(road, MeasuredRoad):
         _api_profile(road)
     elif isinstance(road, EventRoad):
-        if road.base is not None:
+        if isinstance(road.base, MeasuredRoad):
+            _api_profile(road.base)
+        elif road.base is not None:
             if not isinstance(road.base, RoadSpec):
-                raise StudyError(f"road.base = {road.base!r}: must be a ridelab.road.RoadSpec")
+                raise StudyError(f"road.base = {road.base!r}: must be a ridelab.road.RoadSpec "
+                                 "or MeasuredRoad")
             _api_road(road.base)
         if s.method == "spectral":
             raise StudyError("method (run.method) = 'spectral' needs a random road (road.class), "
@@ -552,7 +555,7 @@ def validate(study: Study) -> None:
                          f"({r.why})")
     if isinstance(road, RoadSpec):
         _road_checks(road, speeds)
-    elif isinstance(road, EventRoad) and road.base is not None:
+    elif isinstance(road, EventRoad) and isinstance(road.base, RoadSpec):
         _road_checks(road.base, speeds)
     _api_seeds(s.seeds)
     if s.nonlinear is not None:
@@ -1274,12 +1277,13 @@ def _road(t: dict, base_dir):
                              "random = false (events on a flat road: keep only random and "
                              "[[road.event]] in [road])")
         return _events(t, base_dir), None
-    if "event" in t:                    # events added to the random road
-        if "profile" in t:
-            raise StudyError("road.event: events cannot be added to road.profile (a measured "
-                             "road): use a random road (road.class) or random = false")
+    if "event" in t:                    # events added to the random or measured road
         evs = _events(t, base_dir)
-        return evs, _road({k: v for k, v in t.items() if k != "event"}, base_dir)
+        base = _road({k: v for k, v in t.items() if k != "event"}, base_dir)
+        if isinstance(base, TwoTrackRoad):
+            raise StudyError("road.event: events are added to a one-track profile (columns "
+                             "distance_m, elevation_m), not to a two-track one")
+        return evs, base
     t = {k: v for k, v in t.items() if k != "random"}
     if "profile" in t:
         extra = set(t) - {"profile"}
@@ -1445,7 +1449,9 @@ def resolved(study: Study) -> dict:
         out["vehicle"]["contact"] = r.contact
         if r.cam is not None:
             out["vehicle"]["tyre"] = dict(r.cam.tyre)
-        if r.base is not None:
+        if isinstance(r.base, MeasuredRoad):
+            out["road"] = {"profile": r.base.source, "event": r.record()}
+        elif r.base is not None:
             out["road"] = {**_random_record(r.base), "random": True, "event": r.record()}
     else:
         out["road"] = _random_record(r)

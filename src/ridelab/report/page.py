@@ -884,9 +884,16 @@ class _Report:
                                           f"{1e3 * e.height_m:g} mm")]
                     for i, e in enumerate(r.events)]
             rows += [["tyre contact", _e(r.contact)]]
+            if r.cam is not None:
+                c = r.cam
+                rows += [["tandem cam (Schmeitz)", _e(f"a_e = b_e = {c.a_e:.3g} m, c_e = "
+                                                      f"{c.c_e:g}, l_s = {c.l_s:.3g} m")]]
             if r.base is None:
                 rows += [["road", "flat elsewhere"],
                          ["run after the last event [s]", _g(r.settle_s)]]
+            elif r.measured:
+                rows += [["road", _e(f"added to the measured profile {r.base.source}, "
+                                     f"{r.base.length:g} m")]]
             else:
                 rows += [["road", _e(f"added to an ISO 8608 class {r.base.road_class} road, "
                                      f"{r.base.length:g} m, seeds {seeds}")]]
