@@ -208,4 +208,26 @@ def test_spectral_method_refuses_nonlinear_options_in_one_line():
          "run": {"method": "spectral"}}
     with pytest.raises(StudyError, match="spectral"):
         parse_study(d, None)
-    assert math.isfinite(W)
+    del d["run"]
+    with pytest.raises(StudyError, match="method = 'spectral': the frequency domain is linear"):
+        run_study(parse_study(d, None), method="spectral")        # the override of the CLI
+
+
+def test_cli_refuses_spectral_with_nonlinear_options_in_one_line(tmp_path):
+    from click.testing import CliRunner
+
+    from ridelab.cli import main
+
+    f = tmp_path / "s.toml"
+    f.write_text('name = "x"\n[vehicle]\nlift_off = true\n[[damper]]\nname = "l"\n'
+                 'type = "linear"\nc_s0 = 10000.0\n[road]\nclass = "C"\n[speeds]\n'
+                 'list_kmh = [40.0]\n', encoding="utf-8")
+    r = CliRunner().invoke(main, ["run", str(f), "--method", "spectral", "--out",
+                                  str(tmp_path / "o"), "-q"])
+    assert r.exit_code == 2 and "frequency domain is linear" in r.output
+    assert len(r.output.strip().splitlines()) == 1 and not (tmp_path / "o").exists()
+    bad = tmp_path / "b.toml"
+    bad.write_text(f.read_text().replace("lift_off = true", "lift_off = 1"), encoding="utf-8")
+    r = CliRunner().invoke(main, ["run", str(bad), "--out", str(tmp_path / "o2"), "-q"])
+    assert r.exit_code == 2 and "vehicle.lift_off = 1" in r.output
+    assert len(r.output.strip().splitlines()) == 1

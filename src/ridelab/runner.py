@@ -62,6 +62,9 @@ def run_study(study, progress: bool = False, method: str | None = None,
     if method == "spectral" and _events_road(study):
         raise StudyError("method = 'spectral' needs a random road without events (a crossing "
                          "is a transient): use 'time'")
+    if method == "spectral" and getattr(study, "nonlinear", None) is not None:
+        raise StudyError("method = 'spectral': the frequency domain is linear; vehicle.lift_off "
+                         "and [vehicle.stops] need 'time'")
     if method == "spectral":
         from .semiactive import spectral_refusal
 

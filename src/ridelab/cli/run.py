@@ -144,6 +144,9 @@ def _run(painter, study, out, method, workers, scheduler, chunk_size, force, qui
              "transient): use --method time")
     if method == "spectral" and isinstance(s.road, MeasuredRoad):   # as for run.method
         fail("--method spectral: needs a random road (road.class), not road.profile")
+    if method == "spectral" and getattr(s, "nonlinear", None) is not None:   # issue 14
+        fail("--method spectral: the frequency domain is linear; vehicle.lift_off and "
+             "[vehicle.stops] need --method time")
     if method == "spectral":
         from ..semiactive import spectral_refusal   # numpy only
 
