@@ -231,3 +231,14 @@ def test_cli_refuses_spectral_with_nonlinear_options_in_one_line(tmp_path):
     r = CliRunner().invoke(main, ["run", str(bad), "--out", str(tmp_path / "o2"), "-q"])
     assert r.exit_code == 2 and "vehicle.lift_off = 1" in r.output
     assert len(r.output.strip().splitlines()) == 1
+
+
+def test_stops_apply_to_every_station_of_a_model():
+    # [vehicle.stops] is one stop per wheel station: both axles of the pitch-plane bus
+    d = {"name": "pp", "vehicle": {"preset": "bus-gmc", "model": "pitch-plane", "lift_off": True,
+                                   "stops": {"bump_m": 0.05, "k_n_m": 1e6}},
+         "damper": _HUMP["damper"], "road": {"class": "C"}, "speeds": {"list_kmh": [40.0]}}
+    s = parse_study(d, None)
+    assert s.nonlinear == Nonlinear(True, (Stop(0.05, math.inf, 1e6, 0.0),) * 2)
+    assert all(c.nonlinear == s.nonlinear for c in s.cases())
+    assert parse_study({**s.source, "name": "again"}, None).nonlinear == s.nonlinear
