@@ -258,10 +258,8 @@ def envelop(cam: TandemCam, y: np.ndarray, dx: float, speed: float
     if q == 1:
         w, _ = cam.effective(y, dx)
         return w, np.gradient(w, dx) * speed
-    n = y.size // q * q
-    blocks = np.concatenate([y[:n].reshape(-1, q).max(axis=1), y[n:].max(keepdims=True)]
-                            if n < y.size else [y.reshape(-1, q).max(axis=1)])
-    xc = dx * (q * np.arange(blocks.size) + (q - 1) / 2)   # each block at its middle
+    blocks = np.maximum.reduceat(y, np.arange(0, y.size, q))    # each block's highest sample
+    xc = dx * (q * np.arange(blocks.size) + (q - 1) / 2)         # placed at the block's middle
     wc, _ = cam.effective(blocks, q * dx)
     x = dx * np.arange(y.size)
     return np.interp(x, xc, wc), np.interp(x, xc, np.gradient(wc, q * dx)) * speed
