@@ -63,7 +63,12 @@ Shapes (``x`` from the event's start, ``L = length_m``, ``H = height_m``)
 Transient runs
 --------------
 On a random road the run is the random road's (its run-in, steady start and
-length; the events must end within it).  On a flat road a crossing starts at rest in static equilibrium on the flat road and runs for
+length; the events must end within it).  On a measured profile (``[road]
+profile`` with ``[[road.event]]``) it starts at rest on the profile's first
+elevation and runs its length.  A study with nonlinear options (``[vehicle]
+lift_off``, ``[vehicle.stops]``: ``Case.nonlinear``) runs its crossings through
+:mod:`ridelab.multi_engine` and :mod:`ridelab.multibody` (:func:`multi_crossing`),
+the others through the seed's kernel.  On a flat road a crossing starts at rest in static equilibrium on the flat road and runs for
 ``(end of the last event) / v + DECAY_TIMES * tau`` at each speed ``v``, where
 ``tau = 1 / min(zeta_i omega_i)`` is the slowest modal decay time of the
 linearised model (:meth:`ridelab.vehicle.Vehicle.damped_modes`, each damper by
