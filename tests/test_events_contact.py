@@ -325,3 +325,19 @@ def test_road_figure_of_event_studies(tmp_path):
     a1, a2 = fig.axes[:2]
     assert "flat" not in a1.get_title() and "class C" in a1.get_title()
     assert len(a2.lines) == 1 and a2.lines[0].get_xydata().shape[0] > 10
+
+
+def test_cam_on_a_random_road_runs_in_before_recording():
+    # the exact steady start of a linear model holds on the sine waves of eq. (5); under the
+    # tandem cam the wheel takes another road, so the run starts earlier and records after
+    # three time constants of the slowest mode (engine.auto_run_in), with or without options
+    from ridelab import engine
+
+    d = _pot("point")
+    d["road"] = {"class": "C", "length_m": 100.0, "event": _POT["road"]["event"]}
+    assert engine.auto_run_in(parse_study(d, None).cases()[0]) == 0.0
+    d["vehicle"]["contact"] = "tandem-cam"
+    c = parse_study(d, None).cases()[0]
+    assert engine.auto_run_in(c) == pytest.approx(engine._settle_time(c.vehicle, 10000.0))
+    d["vehicle"]["lift_off"] = True                      # through ridelab.multi_engine
+    assert engine.auto_run_in(parse_study(d, None).cases()[0]) > 0.0

@@ -111,8 +111,10 @@ def auto_run_in(case: Case) -> float:
 
         return multi_run_in(case)
     road = _base(case.road)
-    if isinstance(road, RoadSpec) and (case.damper.kind == "linear"
-                                       or getattr(case.damper, "is_linear", False)):
+    # the exact steady start holds on the waves themselves: not under the tandem cam
+    enveloped = isinstance(case.road, EventRoad) and case.road.cam is not None
+    if isinstance(road, RoadSpec) and not enveloped and (
+            case.damper.kind == "linear" or getattr(case.damper, "is_linear", False)):
         return 0.0
     if isinstance(road, EventRoad):
         return 0.0          # a crossing starts at rest in static equilibrium (ridelab.events)

@@ -106,7 +106,13 @@ def auto_run_in(case: Case) -> float:
 
     m = case.lumped()
     if isinstance(case.road, EventRoad):
-        return 0.0          # a crossing starts at rest in static equilibrium (ridelab.events)
+        if not isinstance(case.road.base, RoadSpec):
+            return 0.0      # a crossing starts at rest in static equilibrium (ridelab.events)
+        # events on a random road start from its exact steady state, which holds for linear
+        # laws with the point contact only (the tandem cam changes the road the wheel takes)
+        if case.road.cam is None and _linear_laws(m) and not _nonlinear_on(case):
+            return 0.0
+        return settle_time(m)
     if isinstance(case.road, RoadSpec) and _linear_laws(m) and not _nonlinear_on(case):
         return 0.0
     return settle_time(m)
