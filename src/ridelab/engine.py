@@ -111,8 +111,10 @@ def auto_run_in(case: Case) -> float:
 
         return multi_run_in(case)
     road = _base(case.road)
-    if isinstance(road, RoadSpec) and (case.damper.kind == "linear"
-                                       or getattr(case.damper, "is_linear", False)):
+    # the exact steady start holds on the waves themselves: not under the tandem cam
+    enveloped = isinstance(case.road, EventRoad) and case.road.cam is not None
+    if isinstance(road, RoadSpec) and not enveloped and (
+            case.damper.kind == "linear" or getattr(case.damper, "is_linear", False)):
         return 0.0
     if isinstance(road, EventRoad):
         return 0.0          # a crossing starts at rest in static equilibrium (ridelab.events)
@@ -201,8 +203,9 @@ def time_grid(case: Case, waves: Waves | None) -> Grid:
 
 
 def _base(road):
-    """The random road under an event road's events (the road itself otherwise)."""
-    if isinstance(road, EventRoad) and road.base is not None:
+    """The random road under an event road's events (the road itself otherwise: also an event
+    road on a measured profile, which EventRoad.input samples with its events)."""
+    if isinstance(road, EventRoad) and isinstance(road.base, RoadSpec):
         return road.base
     return road
 
@@ -397,12 +400,10 @@ def run_batch(cases: list[Case], history_every: int = 0):
     ys = np.empty((len(seeds), count))
     yds = np.empty((len(seeds), count))
     for i, s in enumerate(seeds):
-        if synthetic:
+        if isinstance(c0.road, EventRoad):  # events, on a random road or none, through the contact
+            ys[i], yds[i] = c0.road.input(x_start, dx, count, v, waves.get(s))
+        elif synthetic:
             waves[s].sample_into(x_start, dx, v, ys[i], yds[i])
-            if base is not c0.road:        # events added to the random road (ridelab.events)
-                ye, de = c0.road.sample(x_start, dx, count)
-                ys[i] += ye
-                yds[i] += de * v
         else:
             yy, dydx = c0.road.sample(0.0, dx, count)
             ys[i], yds[i] = yy, dydx * v

@@ -106,7 +106,13 @@ def auto_run_in(case: Case) -> float:
 
     m = case.lumped()
     if isinstance(case.road, EventRoad):
-        return 0.0          # a crossing starts at rest in static equilibrium (ridelab.events)
+        if not isinstance(case.road.base, RoadSpec):
+            return 0.0      # a crossing starts at rest in static equilibrium (ridelab.events)
+        # events on a random road start from its exact steady state, which holds for linear
+        # laws with the point contact only (the tandem cam changes the road the wheel takes)
+        if case.road.cam is None and _linear_laws(m) and not _nonlinear_on(case):
+            return 0.0
+        return settle_time(m)
     if isinstance(case.road, RoadSpec) and _linear_laws(m) and not _nonlinear_on(case):
         return 0.0
     return settle_time(m)
@@ -261,15 +267,17 @@ def run_batch(cases: list[Case], history_every: int = 0):
     y = np.empty((len(keys), count))
     yd = np.empty((len(keys), count))
     for r, (s, line, L) in enumerate(keys):
-        if synthetic:
+        if synthetic and events is not None and events.cam is not None:
+            # the enveloping tyre takes the random road and the events as one profile
+            y[r], yd[r] = events.input(x_start - L, dx, count, v, lines[s][line])
+        elif synthetic:
             delayed(lines[s][line], L).sample_into(x_start, dx, v, y[r], yd[r])
             if events is not None:      # events added to the random road (ridelab.events)
                 ye, de = events.sample(x_start - L, dx, count)
                 y[r] += ye
                 yd[r] += de * v
-        elif events is not None:
-            ye, de = events.sample(x_start - L, dx, count)
-            y[r], yd[r] = ye, de * v
+        elif events is not None:        # through the tyre's contact model (ridelab.contact)
+            y[r], yd[r] = events.input(x_start - L, dx, count, v)
         else:
             yy, dydx = _measured_line(road, ys[line], ys).sample(x_start - L, dx, count)
             y[r], yd[r] = yy, dydx * v

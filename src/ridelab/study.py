@@ -107,6 +107,11 @@ class Study:
     tracks : str
         Cross-track coherence of a ``"full"`` model's left and right wheels
         (``road.tracks``: ``"isotropic"``, ``"identical"``, ``"independent"``).
+    nonlinear : ridelab.multibody.Nonlinear or None
+        ``[vehicle] lift_off = true`` (a unilateral tyre: it cannot pull the road)
+        and ``[vehicle.stops]`` (bump and rebound stops at every wheel station);
+        its cases run through :mod:`ridelab.multibody`.  None (the default, the
+        seed study): the linear springs.
     """
 
     name: str
@@ -131,6 +136,9 @@ class Study:
     rear_dampers: tuple = ()
     #: Cross-track coherence of a full model (road.tracks).
     tracks: str = "isotropic"
+    #: Nonlinear options (ridelab.multibody.Nonlinear: [vehicle] lift_off, [vehicle.stops]);
+    #: None: the linear springs of the seed (its own path).
+    nonlinear: object = None
 
     def __post_init__(self):
         for k in ("dampers", "seeds", "rear_dampers"):   # lists from Python are taken as tuples
@@ -283,23 +291,29 @@ def _parse_plain(data: dict, base_dir) -> Study:
     if isinstance(road, TwoTrackRoad) and (spec is None or spec.model != "full"):
         raise StudyError("road.profile: two tracks (columns left_m, right_m) are for "
                          "vehicle.model = 'full'; give distance_m, elevation_m for one track")
-    contact = _table(data, "vehicle").get("contact", "point")
+    contact = _contact(_table(data, "vehicle"), veh)
     if spec is not None and isinstance(road, tuple):
         raise StudyError(f"road.event: road events run on the seed's 3-DOF model only, not on "
                          f"vehicle.model = {spec.model!r} (yet)")
     if isinstance(road, tuple):         # [[road.event]] (ridelab.events), on a random road or none
         road = _event_road(road[0], contact, veh, dampers, road[1])
-    elif contact != "point":
-        _contact(contact)
+    elif contact[0] != "point":
+        raise StudyError(f"vehicle.contact = {contact[0]!r}: an enveloping tyre applies to roads "
+                         "with [[road.event]] (a random road alone is taken with the point "
+                         "contact)")
     speeds = _speeds(_table(data, "speeds"))
     seeds, method = _run(_table(data, "run"))
     step, run_in = _solver(_table(data, "solver"))
     if isinstance(road, MeasuredRoad) and method == "spectral":
         raise StudyError("run.method = 'spectral' needs a random road (road.class), not road.profile")
+    nonlinear = _nonlinear(_table(data, "vehicle"), veh, spec)
+    if nonlinear is not None and method == "spectral":
+        raise StudyError("run.method = 'spectral': the frequency domain is linear; "
+                         "vehicle.lift_off and [vehicle.stops] need 'time'")
     study = Study(name, veh, tuple(dampers), road, speeds, tuple(seeds), method, step, run_in,
                   str(data.get("description", "")), {}, base_dir, model=spec,
                   rear_dampers=tuple(rears) if any(r is not None for r in rears) else (),
-                  tracks=tracks)
+                  tracks=tracks, nonlinear=nonlinear)
     if isinstance(road, MeasuredRoad):
         _check_profile_length(study)
     return study.replace(source=resolved(study))
@@ -513,9 +527,12 @@ def validate(study: Study) -> None:
     elif isinstance(road, MeasuredRoad):
         _api_profile(road)
     elif isinstance(road, EventRoad):
-        if road.base is not None:
+        if isinstance(road.base, MeasuredRoad):
+            _api_profile(road.base)
+        elif road.base is not None:
             if not isinstance(road.base, RoadSpec):
-                raise StudyError(f"road.base = {road.base!r}: must be a ridelab.road.RoadSpec")
+                raise StudyError(f"road.base = {road.base!r}: must be a ridelab.road.RoadSpec "
+                                 "or MeasuredRoad")
             _api_road(road.base)
         if s.method == "spectral":
             raise StudyError("method (run.method) = 'spectral' needs a random road (road.class), "
@@ -538,9 +555,18 @@ def validate(study: Study) -> None:
                          f"({r.why})")
     if isinstance(road, RoadSpec):
         _road_checks(road, speeds)
-    elif isinstance(road, EventRoad) and road.base is not None:
+    elif isinstance(road, EventRoad) and isinstance(road.base, RoadSpec):
         _road_checks(road.base, speeds)
     _api_seeds(s.seeds)
+    if s.nonlinear is not None:
+        from .multibody import Nonlinear
+
+        if not isinstance(s.nonlinear, Nonlinear):
+            raise StudyError(f"nonlinear = {s.nonlinear!r}: must be a ridelab.multibody.Nonlinear "
+                             "or None")
+        if s.method == "spectral":
+            raise StudyError("method (run.method) = 'spectral': the frequency domain is linear; "
+                             "nonlinear options (lift_off, stops) need 'time'")
     if s.method not in schema.METHODS:
         raise StudyError(f"method (run.method) = {s.method!r}: must be 'time' or 'spectral'")
     if isinstance(road, MeasuredRoad) and s.method == "spectral":
@@ -1082,13 +1108,99 @@ def _resolve(f: str, base_dir) -> pathlib.Path:
     return p
 
 
-def _contact(contact) -> str:
-    from .events import CONTACTS
+def _contact(t: dict, veh: Vehicle) -> tuple:
+    """``[vehicle] contact`` and ``[vehicle.tyre]``: ``(name, TandemCam or None)`` (one line if bad)."""
+    from . import contact as ct
+    from .vehicle import G
 
-    if contact not in CONTACTS:
-        raise StudyError(f"vehicle.contact = {contact!r}: must be 'point' (the tyre on the road "
-                         "at one point; an enveloping tyre model is not built yet)")
-    return contact
+    name = t.get("contact", "point")
+    if name not in ct.CONTACTS:
+        raise StudyError(f"vehicle.contact = {name!r}: must be one of "
+                         f"{', '.join(map(repr, ct.CONTACTS))} (the tyre on the road at one "
+                         "point, or the tandem elliptical cam of Schmeitz)")
+    tyre = t.get("tyre", {})
+    if not isinstance(tyre, dict):
+        raise StudyError("[vehicle.tyre] must be a table (radius_m, contact_length_m, "
+                         "ellipse_order, cam_shift)")
+    _keys(tyre, schema.TYRE, "vehicle.tyre")
+    if name == "point":
+        if tyre:
+            raise StudyError("vehicle.tyre: only with contact = 'tandem-cam' (the point contact "
+                             "has no tyre geometry)")
+        return name, None
+    where = "vehicle.tyre"
+    r0 = _ranged(tyre, "radius_m", "vehicle.tyre.radius_m", where, ct.BUS_TYRE_RADIUS)
+    if "contact_length_m" in tyre:
+        length = _ranged(tyre, "contact_length_m", "vehicle.tyre.contact_length_m", where)
+    else:
+        delta = veh.total_mass * G / veh.k_t
+        if not delta < r0 / 2:
+            raise StudyError(f"vehicle.tyre.radius_m = {r0:g}: the static tyre deflection "
+                             f"{delta:g} m (W / k_t) must be below half of it; give "
+                             "contact_length_m")
+        length = ct.contact_length(r0, delta)
+    if not length < 2 * r0:
+        raise StudyError(f"vehicle.tyre.contact_length_m = {length:g}: must be below the tyre's "
+                         f"diameter 2 radius_m = {2 * r0:g} m")
+    order = _ranged(tyre, "ellipse_order", "vehicle.tyre.ellipse_order", where, ct.ELLIPSE_ORDER)
+    shift = _ranged(tyre, "cam_shift", "vehicle.tyre.cam_shift", where, ct.CAM_SHIFT)
+    return name, ct.TandemCam.for_tyre(r0, length, order, shift)
+
+
+def _nonlinear(t: dict, veh: Vehicle, spec):
+    """``[vehicle] lift_off`` and ``[vehicle.stops]`` as a :class:`ridelab.multibody.Nonlinear`,
+    or None when both are off (one line if bad)."""
+    lift = t.get("lift_off", False)
+    if not isinstance(lift, bool):
+        raise StudyError(f"vehicle.lift_off = {lift!r}: must be true (a tyre that cannot pull "
+                         "the road: it lifts off) or false (the linear tyre)")
+    st = t.get("stops")
+    if st is None and not lift:
+        return None
+    from .multibody import Nonlinear, Stop
+
+    stops = ()
+    if st is not None:
+        if not isinstance(st, dict):
+            raise StudyError("[vehicle.stops] must be a table (bump_m, rebound_m, k_n_m, c_n_s_m)")
+        _keys(st, schema.STOPS, "vehicle.stops")
+        if "k_n_m" not in st or not {"bump_m", "rebound_m"} & set(st):
+            raise StudyError("vehicle.stops: needs k_n_m and bump_m, rebound_m or both (free "
+                             "travel from static, m; a side left out has no stop)")
+        w = "vehicle.stops"
+        bump = _ranged(st, "bump_m", "vehicle.stops.bump_m", w) if "bump_m" in st else math.inf
+        reb = (_ranged(st, "rebound_m", "vehicle.stops.rebound_m", w) if "rebound_m" in st
+               else math.inf)
+        k = _ranged(st, "k_n_m", "vehicle.stops.k_n_m", w)
+        c = _ranged(st, "c_n_s_m", "vehicle.stops.c_n_s_m", w, 0.0)
+        # the stop's rate must stay within the automatic step's reach (as schema.check_rate)
+        m_u = min([veh.m_u] + ([] if spec is None else [a.m_u for a in _spec_axles(spec)]))
+        k_t = max([veh.k_t] + ([] if spec is None else [a.k_t for a in _spec_axles(spec)]))
+        rate = math.sqrt((k + k_t) / m_u) / (2 * math.pi)
+        if rate > schema.MAX_RATE_HZ:
+            raise StudyError(f"vehicle.stops.k_n_m = {k:g}: the wheel on its stop would "
+                             f"vibrate at {rate:.4g} Hz, above {schema.MAX_RATE_HZ:g} Hz (the "
+                             "automatic RK4 step follows modes up to it); give a softer stop")
+        n = 1 if spec is None else len(spec.build(1.0).stations)
+        stops = (Stop(bump, reb, k, c),) * n
+    return Nonlinear(unilateral=lift, stops=stops)
+
+
+def _spec_axles(spec) -> list:
+    """The axles of a model spec (ridelab.models.VehicleSpec: front, rear when present)."""
+    return [a for a in (getattr(spec, "front", None), getattr(spec, "rear", None))
+            if a is not None]
+
+
+def _nonlinear_record(nl) -> dict:
+    """``lift_off`` and ``stops`` of the resolved study (study.toml)."""
+    out: dict = {"lift_off": bool(nl.unilateral)}
+    s = next((x for x in nl.stops if x is not None), None)
+    if s is not None:
+        out["stops"] = {k: v for k, v in (("bump_m", s.bump_m), ("rebound_m", s.rebound_m))
+                        if math.isfinite(v)}
+        out["stops"].update(k_n_m=s.k, c_n_s_m=s.c)
+    return out
 
 
 def _events(t: dict, base_dir) -> list:
@@ -1128,21 +1240,28 @@ def _events(t: dict, base_dir) -> list:
         height = check("road.event.height_m", e["height_m"], f"{where}.height_m")
         ramp = None
         if "ramp_m" in e:
-            if typ not in ("flat-top", "pothole"):
-                raise StudyError(f"{where}.ramp_m: only for type = 'flat-top' or 'pothole'")
+            if typ not in ev.RAMPED:
+                raise StudyError(f"{where}.ramp_m: only for type = "
+                                 f"{', '.join(map(repr, ev.RAMPED))}")
             ramp = check("road.event.ramp_m", e["ramp_m"], f"{where}.ramp_m")
+        extra = {}
+        for k in ("width_m", "offset_m"):
+            if k in e:
+                if typ != "cushion":
+                    raise StudyError(f"{where}.{k}: only for type = 'cushion'")
+                extra[k] = check(f"road.event.{k}", e[k], f"{where}.{k}")
         try:
-            out.append(ev.Event(typ, at, length, height, ramp))
+            out.append(ev.Event(typ, at, length, height, ramp, **extra))
         except ValueError as err:
             raise StudyError(str(err).replace("road.event.", f"{where}.")) from None
     return out
 
 
-def _event_road(events: list, contact, veh: Vehicle, dampers, base=None) -> "EventRoad":
+def _event_road(events: list, contact: tuple, veh: Vehicle, dampers, base=None) -> "EventRoad":
     from .events import EventRoad, settle_time
 
     try:
-        return EventRoad(tuple(events), settle_time(veh, dampers), _contact(contact), base)
+        return EventRoad(tuple(events), settle_time(veh, dampers), contact[0], base, contact[1])
     except ValueError as e:
         raise StudyError(str(e)) from None
 
@@ -1159,12 +1278,13 @@ def _road(t: dict, base_dir):
                              "random = false (events on a flat road: keep only random and "
                              "[[road.event]] in [road])")
         return _events(t, base_dir), None
-    if "event" in t:                    # events added to the random road
-        if "profile" in t:
-            raise StudyError("road.event: events cannot be added to road.profile (a measured "
-                             "road): use a random road (road.class) or random = false")
+    if "event" in t:                    # events added to the random or measured road
         evs = _events(t, base_dir)
-        return evs, _road({k: v for k, v in t.items() if k != "event"}, base_dir)
+        base = _road({k: v for k, v in t.items() if k != "event"}, base_dir)
+        if isinstance(base, TwoTrackRoad):
+            raise StudyError("road.event: events are added to a one-track profile (columns "
+                             "distance_m, elevation_m), not to a two-track one")
+        return evs, base
     t = {k: v for k, v in t.items() if k != "random"}
     if "profile" in t:
         extra = set(t) - {"profile"}
@@ -1328,12 +1448,18 @@ def resolved(study: Study) -> dict:
     elif isinstance(r, EventRoad):
         out["road"] = {"random": False, "event": r.record()}
         out["vehicle"]["contact"] = r.contact
-        if r.base is not None:
+        if r.cam is not None:
+            out["vehicle"]["tyre"] = dict(r.cam.tyre)
+        if isinstance(r.base, MeasuredRoad):
+            out["road"] = {"profile": r.base.source, "event": r.record()}
+        elif r.base is not None:
             out["road"] = {**_random_record(r.base), "random": True, "event": r.record()}
     else:
         out["road"] = _random_record(r)
     if study.model is not None and study.model.model == "full" and not isinstance(r, MeasuredRoad):
         out["road"]["tracks"] = study.tracks
+    if study.nonlinear is not None:
+        out["vehicle"].update(_nonlinear_record(study.nonlinear))
     out["speeds"] = {"list_kmh": [float(round(v, 9)) for v in study.speeds_kmh]}
     out["run"] = {"seeds": list(study.seeds), "method": study.method}
     out["solver"] = {"step_s": "auto" if study.step is None else study.step,
