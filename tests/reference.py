@@ -120,3 +120,24 @@ def sum_of_sines(t, w, R):
         E = np.exp(1j * np.outer(t[i:i + 4096], w))
         out[i:i + 4096] = np.imag(E @ R)
     return out
+
+
+def sum_of_sines_on_grid(h, count, w, R, block=2048):
+    """:func:`sum_of_sines` at t_k = k h, k = 0 .. count - 1, with one table of exponentials.
+
+    exp(i w (b + j) h) = exp(i w b h) exp(i w j h): the table exp(i w j h), j < ``block``, is
+    computed once and each block of samples is one matrix product with the amplitudes turned
+    to the block's start, exp(i w b h) R: the same sum with 1/``block`` of the exponentials per
+    sample.  Its phases are rounded differently from the direct w t_k, by ~eps w t (1e-12 rad at
+    w t ~ 1e4, 100 m of road at 100 km/h): the two agree to 5e-13 of the peak there, far inside
+    the engine tests' 1e-10 floor.
+    """
+    j = np.arange(min(block, count))
+    table = np.exp(1j * np.outer(j * h, w))
+    out = np.empty((count,) + R.shape[1:])
+    Rm = R.reshape(R.shape[0], -1)
+    for b in range(0, count, block):
+        turn = np.exp(1j * w * (b * h))[:, None] * Rm
+        n = min(block, count - b)
+        out[b:b + n] = np.imag(table[:n] @ turn).reshape((n,) + R.shape[1:])
+    return out

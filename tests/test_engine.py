@@ -39,7 +39,7 @@ def exact_series(road_args, seed, speed, x0, h, count, c_s=1e4, vehicle=BUS_TABL
         "tdl": (vehicle.k_t * (X[:, 0] - road) + vehicle.c_t * 1j * w * (X[:, 0] - road))
         / ((vehicle.m_u + vehicle.m_s + vehicle.m_d) * ref.G),
     }
-    series = ref.sum_of_sines(h * np.arange(count), w, np.stack(list(resp.values()), axis=1))
+    series = ref.sum_of_sines_on_grid(h, count, w, np.stack(list(resp.values()), axis=1))
     return {k: series[:, i] for i, k in enumerate(resp)}
 
 
