@@ -59,7 +59,8 @@ def wk_bilinear(f, fs, prewarp=False):
     f = np.asarray(f, dtype=float)
     h = 1.0
     for k, (_, w0) in enumerate(wk_stage_factors(np.ones(1))):
-        assert w0 < 0.95 * math.pi * fs   # every stage below Nyquist: pre-warp applies
+        if prewarp:
+            assert w0 < 0.95 * math.pi * fs   # every stage below Nyquist: pre-warp applies
         c = w0 / math.tan(w0 / (2 * fs)) if prewarp else 2 * fs
         s = 1j * c * np.tan(np.pi * f / fs)
         h = h * wk_stage_factors(s)[k][0]
