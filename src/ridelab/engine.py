@@ -202,8 +202,12 @@ def _base(road):
 def _group_key(c: Case):
     # Lanes of different run-ins share a batch (and its road): a road sample's value
     # depends on its absolute grid index only (road.Waves.sample_into), so a lane's
-    # result is bit-identical whatever other lanes share its batch.
-    return (c.speed, c.road, c.step, c.vehicle)
+    # result is bit-identical whatever other lanes share its batch.  On a measured profile the
+    # run must end on the profile, so the recorded steps depend on the run-in: one batch each.
+    key = (c.speed, c.road, c.step, c.vehicle)
+    if isinstance(_base(c.road), RoadSpec):
+        return key
+    return key + (auto_run_in(c) if c.run_in is None else c.run_in,)
 
 
 #: Most cases in one batch: a larger batch is cut (consecutive pieces), so that the
@@ -369,8 +373,9 @@ def run_batch(cases: list[Case], history_every: int = 0):
     waves = {s: base.waves(s, v) for s in seeds} if synthetic else {}
     grids = [time_grid(c, waves.get(c.seed)) for c in cases]
     h, n_rec = grids[0].h, grids[0].n_rec
-    if any(g.h != h for g in grids):
-        raise ValueError("run_batch: the cases of a batch must share the time step (see engine.plan)")
+    if any(g.h != h or g.n_rec != n_rec for g in grids):
+        raise ValueError("run_batch: the cases of a batch must share the time step and the recorded "
+                         "step count (see engine.plan)")
     n_ri = np.array([g.n_run_in for g in grids], dtype=np.int64)
     R = int(n_ri.max())
     x_start = -R * h * v if synthetic else 0.0
