@@ -60,9 +60,15 @@ def test_objective_values_mean_max_and_chosen_speeds():
     # a speed within rounding of one of the results is that speed (rtol 1e-9 in the code)
     F30 = pareto.objective_values(d, speeds_kmh=[30.0 * (1 + 1e-12)], objectives=("dva",))
     np.testing.assert_array_equal(F30[..., 0], DVA[:, :, 0])
-    for bad in (45.0, 30.001, 0.0):
+    # rtol 1e-9: 30.0001 km/h is not 30 (nor within numpy's default rtol 1e-5 test)
+    for bad in (45.0, 30.0001, 0.0):
         with pytest.raises(ValueError, match=f"pareto: {bad:g} km/h is not a speed of the results"):
             pareto.objective_values(d, speeds_kmh=[bad])
+    # atol 1e-9: at 1 km/h, 5e-9 off is another speed (numpy's default atol 1e-8 would take it)
+    slow = {**d, "speed": (("speed",), np.array([1.0, 60.0]), {})}
+    assert pareto.objective_values(slow, speeds_kmh=[1.0 + 5e-10], objectives=("dva",)).shape == (2, 3, 1)
+    with pytest.raises(ValueError, match="is not a speed"):
+        pareto.objective_values(slow, speeds_kmh=[1.0 + 5e-9])
 
 
 def test_a_missing_speed_keeps_the_design_off_the_front():
@@ -86,8 +92,15 @@ def test_front_mask_per_case_and_aggregate():
 
 
 def test_non_dominated_checks_its_input():
-    with pytest.raises(ValueError, match="F must be 2-D"):
+    with pytest.raises(ValueError) as e:
         pareto.non_dominated([1.0, 2.0])
+    assert str(e.value) == "non_dominated: F must be 2-D (points x objectives)"
+    # one finite row is the front by itself; a missing value (None) is a NaN: off the front
+    assert pareto.non_dominated([[1.0, 2.0]]).tolist() == [True]
+    assert pareto.non_dominated([[np.nan, 1.0], [4.0, 4.0]]).tolist() == [False, True]
+    assert pareto.non_dominated([[1.0, None], [2.0, 2.0]]).tolist() == [False, True]
+    # equal rows are kept when another front row is better somewhere (B and C equal)
+    assert pareto.non_dominated([[1.0, 3.0], [3.0, 1.0], [3.0, 1.0]]).tolist() == [True] * 3
     assert pareto.non_dominated(np.empty((0, 2))).shape == (0,)
     # an integer array is compared as numbers (a dominated row far down the list)
     assert pareto.non_dominated([[2, 2], [1, 3], [3, 1], [3, 3]]).tolist() == [True, True, True,
@@ -134,8 +147,9 @@ def test_front_columns_one_case_sorted_by_the_first_objective():
 
 def test_front_table_is_the_columns_as_a_frame():
     d = dataset()
-    table = pareto.front_table(d, objectives=("dva", "tdl"))
-    cols = pareto.front_columns(d, objectives=("dva", "tdl"))
+    table = pareto.front_table(d, objectives=("dva", "tdl"), aggregate="max")
+    cols = pareto.front_columns(d, objectives=("dva", "tdl"), aggregate="max")
+    assert len(table) == 4 and set(table["aggregate"]) == {"max"}
     assert list(table.columns) == list(cols)
     for k, v in cols.items():
         assert table[k].tolist() == pytest.approx(v.tolist(), nan_ok=True) if v.dtype == float \
@@ -174,13 +188,35 @@ def test_figure_draws_the_front_it_computes(monkeypatch, tmp_path):
     assert a00.get_title() == "c0: 2 of 3 designs non-dominated\n(mean over 30, 60 km/h)"
     assert a10.get_title() == "c1: 1 of 3 designs non-dominated\n(mean over 30, 60 km/h)"
     assert a00.get_legend() is not None and a01.get_legend() is None and a10.get_legend() is None
+    assert [t.get_text() for t in a00.get_legend().get_texts()] == ["dominated", "non-dominated"]
+    assert a00.texts[0].xy == (2.5, 3.0) and a01.texts[0].xy == (2.5, 1.0)
+    assert a00.collections[1].get_cmap().name == "viridis"
     bars = [a for a in fig.axes if a.get_label() == "<colorbar>"]
     assert [b.get_ylabel() for b in bars] == ["SDD [m]", "SDD [m]"]
-    fig2 = _drawn(monkeypatch, tmp_path, d, speeds_kmh=[30.0], objectives=("dva", "tdl"),
-                  aggregate="max", max_cases=1)
+    fig2 = _drawn(monkeypatch, tmp_path, d, objectives=("dva", "tdl"), aggregate="max",
+                  max_cases=1)
     (only,) = [a for a in fig2.axes if a.get_label() != "<colorbar>"]
-    assert only.get_title() == "c0: 1 of 3 designs non-dominated\n(max over 30 km/h)"
+    assert only.get_title() == "c0: 3 of 3 designs non-dominated\n(max over 30, 60 km/h)"
+    # max over the speeds: A (4, 3), B (3, 4), C (2, 5), all on the front, coloured by TDL
+    np.testing.assert_array_equal(only.collections[1].get_offsets(), [[4.0, 3.0], [3.0, 4.0],
+                                                                      [2.0, 5.0]])
+    (bar,) = [a for a in fig2.axes if a.get_label() == "<colorbar>"]
+    assert bar.get_ylim() == pytest.approx((3.0, 5.0))     # the colour scale spans the TDLs
+    fig3 = _drawn(monkeypatch, tmp_path, d, speeds_kmh=[30.0], objectives=("dva", "tdl"),
+                  max_cases=1)
+    (only,) = [a for a in fig3.axes if a.get_label() != "<colorbar>"]
+    assert only.get_title() == "c0: 1 of 3 designs non-dominated\n(mean over 30 km/h)"
     np.testing.assert_array_equal(only.collections[1].get_offsets(), [[1.0, 3.0]])
+
+
+def test_figure_draws_four_cases_by_default(monkeypatch, tmp_path):
+    d = dataset()
+    five = {k: ((dims, np.concatenate([a] * 3)[:5] if dims and dims[0] == "case" else a, at))
+            for k, (dims, a, at) in d.items()}
+    five["case"] = (("case",), np.array([f"c{i}" for i in range(5)]), {})
+    fig = _drawn(monkeypatch, tmp_path, five)
+    titles = [a.get_title().split(":")[0] for a in fig.axes if a.get_label() != "<colorbar>"]
+    assert titles == ["c0", "c0", "c1", "c1", "c2", "c2", "c3", "c3"]
 
 
 def test_write_pareto_figure_only_for_three_designs_or_more(monkeypatch, tmp_path):
@@ -190,11 +226,11 @@ def test_write_pareto_figure_only_for_three_designs_or_more(monkeypatch, tmp_pat
             self.study = type("S", (), {"pareto": pareto_settings})()
 
     calls = []
-    monkeypatch.setattr(pareto, "write_figure", lambda res, path, **kw: calls.append((path, kw))
-                        or path)
+    monkeypatch.setattr(pareto, "write_figure", lambda res, path, **kw:
+                        calls.append((res, path, kw)) or path)
     assert pareto.write_pareto_figure(R(2, None), tmp_path) == []
-    assert pareto.write_pareto_figure(R(3, None), tmp_path) == [tmp_path / "fig_pareto.png"]
-    assert pareto.write_pareto_figure(R(3, {"aggregate": "max"}), str(tmp_path)) == [
-        tmp_path / "fig_pareto.png"]
-    assert calls == [(tmp_path / "fig_pareto.png", {}),
-                     (tmp_path / "fig_pareto.png", {"aggregate": "max"})]
+    r3, r3max = R(3, None), R(3, {"aggregate": "max"})
+    assert pareto.write_pareto_figure(r3, tmp_path) == [tmp_path / "fig_pareto.png"]
+    assert pareto.write_pareto_figure(r3max, str(tmp_path)) == [tmp_path / "fig_pareto.png"]
+    assert calls == [(r3, tmp_path / "fig_pareto.png", {}),
+                     (r3max, tmp_path / "fig_pareto.png", {"aggregate": "max"})]
