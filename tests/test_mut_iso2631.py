@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import warnings
 
 import numpy as np
@@ -51,6 +52,10 @@ def test_digital_response_and_deviation_against_the_reference(prewarp):
     # a scalar or a list of integers is an array of frequencies in Hz
     one = I.deviation("Wk", 300, 40, prewarp=prewarp)
     assert one.shape == (1,) and one[0] == pytest.approx(ratio(40.0, 300.0, prewarp), rel=1e-9)
+    if not prewarp:        # the default is the plain bilinear map (the engine's filter)
+        np.testing.assert_allclose(I.digital_response("Wk", f, 300.0), ref.wk_bilinear(f, 300.0),
+                                   rtol=1e-9)
+        np.testing.assert_allclose(I.deviation("Wk", 300.0, f), ratio(f, 300.0, False), rtol=1e-9)
     h = I.digital_response("Wk", [8, 40], 300, prewarp=prewarp)
     np.testing.assert_allclose(h, ref.wk_bilinear(np.array([8.0, 40.0]), 300.0, prewarp),
                                rtol=1e-9)
@@ -67,6 +72,8 @@ def test_supported_band_ends_where_the_reference_leaves_the_tolerance(fs, prewar
     top = min(HI, 0.999 * fs / 2)
     step = (top / LO) ** (1 / 399)
     assert hi >= fail / step ** 1.001, (hi, fail)
+    # the end is one of the 400 test frequencies (the documented default grid)
+    assert np.isclose(np.geomspace(LO, top, 400), hi, rtol=1e-12, atol=0).any()
     # and the whole band up to it keeps the tolerance (fine grid)
     r = ratio(np.geomspace(LO, hi, 5000), fs, prewarp)
     assert r.min() >= 0.89 and r.max() <= 1.12
@@ -81,6 +88,9 @@ def test_supported_band_whole_none_and_below_the_band():
     # Nyquist (0.4995 Hz at 1 Hz) below the band's lower end: nothing is supported
     assert I.supported_band("Wk", 1.0) == (LO, LO)
     assert I.supported_band("Wk", 2 * LO / 0.999) == (LO, LO)        # top == lo exactly
+    # 1.2 Hz: the band reaches 0.5994 Hz but fails at once, at 0.5 Hz: nothing supported
+    assert first_failure(1.2, False) == LO
+    assert I.supported_band("Wk", 1.2) == (LO, LO)
 
 
 @pytest.mark.parametrize("prewarp", [False, True])
@@ -125,6 +135,8 @@ def test_check_fs_messages_and_warning_location():
         f"{m:.0f} Hz")
     # stacklevel: a caller's line, not iso2631's (mutmut's trampoline is a caller in between)
     assert os.path.basename(w[0].filename) != "iso2631.py"
+    if "mutmut" not in sys.modules:
+        assert w[0].filename == __file__
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert I.check_fs("Wk", 1000.0) == (LO, HI)     # whole band: no warning

@@ -71,3 +71,91 @@ def test_residual_of_the_psd_equals_that_of_many_waves(kmh):
     for k in a.variances:
         assert b.variances[k] == pytest.approx(a.variances[k], rel=1e-3), k
     assert b.force_variance == pytest.approx(a.force_variance, rel=1e-3)
+
+
+def fourth_moment_of_sines(a):
+    """E[r^4] of r = sum a_i sin(theta_i), independent uniform phases: 3 (sum a^2/2)^2 - 3/8 sum a^4
+    (expand the fourth power: E sin^4 = 3/8, E sin^2 sin^2 = 1/4; e.g. two sines give
+    3/8 (a^4 + b^4) + 3/2 a^2 b^2)."""
+    a2 = np.asarray(a) ** 2
+    return 3 * (a2.sum() / 2) ** 2 - 3 / 8 * np.sum(a2 ** 2)
+
+
+def test_waves_vdv_uses_the_random_phase_kurtosis():
+    # VDV = (E[a_w^4] T)^(1/4) for a realisation of eq. (5): few waves, far from Gaussian
+    road = RoadSpec(band=(0.5, 5.0), n_waves=3, length=50.0)
+    v = 10.0
+    m, _ = spectral.expected_metrics(BUS, LIN, spectral.road_excitation(road, v, expectation="waves",
+                                                                       seed=1))
+    n, A, _ = ref.road_waves(0.5, 5.0, 3, 1)
+    w = 2 * np.pi * n * v
+    a = np.abs(-(w ** 2) * ref.receptance(BUS, 1e4, w)[:, 2] * ref.wk_analog(n * v)) * A
+    T = road.length / v
+    # the same sums by another route (reference.py's receptance and Annex A Wk): rounding
+    assert m[5] == pytest.approx((fourth_moment_of_sines(a) * T) ** 0.25, rel=1e-9)
+    assert m[0] == pytest.approx(np.sqrt(np.sum(a ** 2) / 2), rel=1e-9)
+    # the Gaussian value (kurtosis 3) is another number: 3 waves are far from Gaussian
+    assert abs(m[5] / (3 * (np.sum(a ** 2) / 2) ** 2 * T) ** 0.25 - 1) > 0.02
+
+
+def test_expected_metrics_with_the_digital_weighting():
+    ex = spectral.road_excitation(ROAD, 20.0)
+    m_a, info_a = spectral.expected_metrics(BUS, LIN, ex)
+    m_d, info_d = spectral.expected_metrics(BUS, LIN, ex, fs=300.0)
+    H = -(2 * np.pi * ex.f) ** 2 * ref.receptance(BUS, 1e4, 2 * np.pi * ex.f)[:, 2]
+    for m, Wk in ((m_a, ref.wk_analog(ex.f)), (m_d, ref.wk_bilinear(ex.f, 300.0))):
+        # the same quadrature sum with reference.py's pieces: rounding
+        assert m[0] == pytest.approx(np.sqrt(np.sum(ex.q * np.abs(H * Wk) ** 2)), rel=1e-9)
+    assert abs(m_d[0] / m_a[0] - 1) > 1e-3 and info_d.fs == 300.0 and info_a.fs is None
+    np.testing.assert_array_equal(m_d[1:5], m_a[1:5])      # only the weighted column changes
+
+
+def test_spectral_sweep_passes_its_options_on():
+    speeds = [10.0, 20.0]
+    got = spectral.spectral_sweep(BUS, TWO, ROAD, speeds, weighting="digital", residual=True)
+    from ridelab import engine
+
+    want = spectral.spectral_metrics([engine.Case(BUS, TWO, ROAD, s) for s in speeds],
+                                     weighting="digital", residual=True)
+    np.testing.assert_array_equal(got, want)
+    plain = spectral.spectral_sweep(BUS, TWO, ROAD, speeds)
+    assert np.all(np.abs(plain[:, 0] / got[:, 0] - 1) > 1e-4)
+
+
+def test_equivalent_damping_refuses_a_zero_sigma():
+    with pytest.raises(ValueError, match=r"sigma = 0.0 m/s: must be > 0"):
+        spectral.equivalent_damping(TWO, 0.0)
+
+
+def test_residual_remainder_is_the_share_beyond_the_hermite_order():
+    ex = spectral.road_excitation(ROAD, 25.0)
+    lin = spectral.linearise(BUS, TWO, ex)
+    for order in (3, 10):
+        rc = spectral.residual_correction(BUS, TWO, ex, lin, order=order)
+        terms = spectral.hermite_coefficients(TWO, lin.sigma_v, order) ** 2
+        var_r = spectral.force_variance(TWO, lin.sigma_v) - terms[1]
+        assert rc.force_variance == pytest.approx(var_r, rel=1e-12)
+        assert rc.remainder == pytest.approx((var_r - terms[2:].sum()) / var_r, rel=1e-9, abs=1e-15)
+        assert 0.0 <= rc.remainder < 1.0
+    assert spectral.residual_correction(BUS, TWO, ex, lin, order=3).remainder > rc.remainder
+
+
+def test_record_spread_of_one_wave_by_brute_force_over_its_phase():
+    # one wave a sin(w t + phi): over 64 equally spaced phases the record mean square
+    # (1/n) sum_k r(t_k)^2, a trigonometric polynomial of degree 2 in phi, is averaged
+    # exactly; its relative std, halved, is the relative std of the RMS
+    from ridelab import engine
+
+    road = RoadSpec(band=(1.0, 1.2), n_waves=1, length=7.3)   # not whole periods: D != 0
+    case = engine.Case(BUS, LIN, road, 10.0, 1)
+    got = spectral.record_spread(case, weighting="analog")
+    g = engine.time_grid(case, road.waves(1, 10.0))
+    t = g.h * np.arange(g.n_rec)
+    w = 2 * np.pi * 1.1 * 10.0
+    phi = 2 * np.pi * np.arange(64) / 64
+    ms = np.mean(np.sin(w * t[None, :] + phi[:, None]) ** 2, axis=1)
+    want = 0.5 * np.std(ms) / np.mean(ms)
+    assert want > 1e-3                          # informative: far from whole periods
+    for k in ("bva", "sdd", "tdl", "dva", "driver_rms"):
+        # one wave: the spread does not depend on its amplitude or the response (rounding)
+        assert got[k] == pytest.approx(want, rel=1e-7), k
