@@ -159,3 +159,61 @@ def test_record_spread_of_one_wave_by_brute_force_over_its_phase():
     for k in ("bva", "sdd", "tdl", "dva", "driver_rms"):
         # one wave: the spread does not depend on its amplitude or the response (rounding)
         assert got[k] == pytest.approx(want, rel=1e-7), k
+
+
+def test_residual_correction_against_a_gaussian_monte_carlo():
+    """The residual response of Mehler's formula against the residual force of a sampled
+    Gaussian velocity.  v(t) = x_s' - x_u' of the model linearised at c_eq, driven by the class C
+    road of eq. (5) (Gd from reference.py, 20 km/h): 8 records of 200 s, each a sum of ~5e4
+    random-phase sines on the FFT grid (Gaussian by the central limit theorem).  The residual
+    force r = F(v) - c v (F: eq. (3)-(6) written out, c = E[v F]/E[v^2] of the sample, mean
+    removed) is transformed, and each response variance is sum 2|R(f)|^2 |H(f)|^2 with H the
+    force pair (+1 on m_u, -1 on m_s) solved from eq. (2).  Tolerance: 4 standard errors of the
+    mean over the 8 records (1-3 %) plus 3 % for the module's grid and Hermite order (order 10,
+    0.05 Hz against order 20, 0.02 Hz: 1.8 %).  Swapping x_s for x_d in the deflection is 30 % off.
+    """
+    v = 20.0 / 3.6
+    ex = spectral.road_excitation(ROAD, v)
+    lin = spectral.linearise(BUS, TWO, ex)
+    rc = spectral.residual_correction(BUS, TWO, ex, lin)
+    T, fs = 200.0, 1024.0                        # 50 cycles/m x v = 278 Hz < fs / 2
+    N = int(T * fs)
+    f = np.arange(N // 2 + 1) / T
+    sel = (f >= 0.5 * v) & (f <= 50.0 * v)
+    G = np.zeros_like(f)
+    G[sel] = ref.GD_C * (f[sel] / v / ref.N0) ** (-ref.WAVINESS) / v     # temporal PSD, m^2/Hz
+    X = ref.receptance(BUS, lin.c_eq, 2 * np.pi * f[sel])
+    amp = np.zeros_like(f)
+    amp[sel] = np.sqrt(2 * G[sel] / T) * np.abs(2j * np.pi * f[sel] * (X[:, 1] - X[:, 0]))
+    table = _force_table()
+    w = 2 * np.pi * f[1:]
+    M, C, K = ref.matrices(BUS, lin.c_eq)
+    Z = -(w[:, None, None] ** 2) * M + 1j * w[:, None, None] * C + K
+    Fp = np.zeros((w.size, 3, 1), dtype=complex)
+    Fp[:, 0, 0], Fp[:, 1, 0] = 1.0, -1.0
+    Xf = np.linalg.solve(Z, Fp)[..., 0]
+    tyre = (BUS.k_t + 1j * w * BUS.c_t) * Xf[:, 0]
+    H = {"deflection": Xf[:, 1] - Xf[:, 0], "a_s": -(w ** 2) * Xf[:, 1], "x_s": Xf[:, 1],
+         "x_d": Xf[:, 2], "tdl": tyre / ((BUS.m_u + BUS.m_s + BUS.m_d) * ref.G),
+         "a_w": -(w ** 2) * Xf[:, 2] * ref.wk_analog(f[1:])}
+    got = {k: [] for k in H}
+    for seed in range(8):
+        phase = np.random.default_rng(seed).uniform(0.0, 2 * np.pi, f.size)
+        vt = np.fft.irfft(-1j * amp * np.exp(1j * phase) * (N / 2), N)   # sum amp sin(.)
+        assert np.max(np.abs(vt)) < 20.0                 # inside the table of the law
+        Fv = np.interp(vt, *table)
+        r = Fv - np.mean(vt * Fv) / np.mean(vt ** 2) * vt
+        R = np.fft.rfft(r - r.mean())[1:] / N
+        for k, h in H.items():
+            got[k].append(np.sum(2 * np.abs(R) ** 2 * np.abs(h) ** 2))
+    for k, vals in got.items():
+        vals = np.array(vals)
+        se = vals.std(ddof=1) / np.sqrt(vals.size) / vals.mean()
+        assert abs(rc.variances[k] / vals.mean() - 1) <= 4 * se + 0.03, (k, rc.variances[k] / vals.mean(), se)
+
+
+def _force_table():
+    """Eq. (3)-(6) (reference.two_stage_force, point by point) on a grid holding its breakpoints:
+    piecewise linear, so np.interp on it is the law itself (to rounding) within the grid."""
+    u = np.unique(np.r_[np.linspace(-20.0, 20.0, 4001), -0.2, 0.0, 0.1])
+    return u, np.array([ref.two_stage_force(x, 1e4, 70 / 30, -0.2, 0.1, 0.5, 0.25) for x in u])
