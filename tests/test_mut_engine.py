@@ -151,6 +151,14 @@ def test_plan_puts_many_vehicles_on_one_road_in_one_batch():
     # batch keeps seed 1's lanes and the other seed's lane stays in its vehicle's batch
     cases2 = [engine.Case(v, LIN, ROAD, 10.0, 1) for v in vs] + [engine.Case(vs[0], LIN, ROAD, 10.0, 2)]
     assert engine.plan(cases2) == [list(range(MIN_LANES)), [MIN_LANES]]
+    # two vehicles are "several": 4 + 4 lanes of one road and seed make one batch of 8
+    two = [engine.Case(vs[i % 2], LIN, ROAD, 10.0, 1) for i in range(MIN_LANES)]
+    assert engine.plan(two) == [list(range(MIN_LANES))]
+    # one vehicle only: its one batch, seeds together, even with MIN_LANES lanes of one seed
+    dampers = [damper.linear(1e4 + 100 * i) for i in range(MIN_LANES)]
+    one = [engine.Case(BUS_TABLE1, d, ROAD, 10.0, 1) for d in dampers] + [
+        engine.Case(BUS_TABLE1, LIN, ROAD, 10.0, 2)]
+    assert engine.plan(one) == [list(range(MIN_LANES + 1))]
     # the merged batch gives each lane the metrics it has alone (bit for bit)
     together = engine.simulate(cases2, workers=1)
     alone = np.vstack([engine.simulate([c], workers=1) for c in cases2])

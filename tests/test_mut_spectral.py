@@ -217,3 +217,12 @@ def _force_table():
     piecewise linear, so np.interp on it is the law itself (to rounding) within the grid."""
     u = np.unique(np.r_[np.linspace(-20.0, 20.0, 4001), -0.2, 0.0, 0.1])
     return u, np.array([ref.two_stage_force(x, 1e4, 70 / 30, -0.2, 0.1, 0.5, 0.25) for x in u])
+
+
+def test_spectral_metrics_refuses_an_unknown_weighting():
+    from ridelab import engine
+
+    cases = [engine.Case(BUS, LIN, ROAD, 10.0, 1)]
+    with pytest.raises(ValueError) as e:
+        spectral.spectral_metrics(cases, weighting="iso")
+    assert str(e.value) == "spectral: weighting = 'iso': must be 'analog' or 'digital'"
