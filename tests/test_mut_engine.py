@@ -45,6 +45,16 @@ def test_auto_run_in_is_three_time_constants_of_the_slowest_mode():
     want = 3.0 / slowest_decay_rate(BUS_TABLE1, TS.c_equivalent)
     # eigenvalues by two routes (numpy's eigvals here, the module's own): 1e-9
     assert engine.auto_run_in(engine.Case(BUS_TABLE1, TS, ROAD, 10.0)) == pytest.approx(want, rel=1e-9)
+    # a semi-active valve with c_min = c_max is a linear damper: exact steady start too
+    from ridelab import events, semiactive
+
+    fixed = semiactive.make("skyhook", 1e4, 1e4, c_sky=5e3)
+    assert fixed.is_linear and engine.auto_run_in(engine.Case(BUS_TABLE1, fixed, ROAD, 10.0)) == 0.0
+    varying = semiactive.make("skyhook", 5e3, 2e4, c_sky=5e3)
+    assert engine.auto_run_in(engine.Case(BUS_TABLE1, varying, ROAD, 10.0)) > 0.0
+    # a crossing of road events starts at rest in static equilibrium: no run-in (events.py)
+    bump = events.EventRoad((events.Event("round-top", 10.0, 1.0, 0.075),), 2.0)
+    assert engine.auto_run_in(engine.Case(BUS_TABLE1, TS, bump, 10.0)) == 0.0
     x = np.linspace(0.0, 100.0, 201)
     prof = MeasuredRoad(x, 0.01 * np.sin(x))
     # a measured road starts at rest, not in a steady state: a linear damper needs a run-in too
