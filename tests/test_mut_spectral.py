@@ -226,3 +226,45 @@ def test_spectral_metrics_refuses_an_unknown_weighting():
     with pytest.raises(ValueError) as e:
         spectral.spectral_metrics(cases, weighting="iso")
     assert str(e.value) == "spectral: weighting = 'iso': must be 'analog' or 'digital'"
+
+
+def test_psd_vdv_is_gaussian_over_the_record_duration():
+    # a PSD excitation is Gaussian: VDV = (3 sigma_w^4 T)^(1/4), T = road length / speed
+    from ridelab import engine
+
+    v = 15.0
+    m = spectral.spectral_metrics([engine.Case(BUS, LIN, ROAD, v)])[0]
+    assert m[5] == pytest.approx((3 * m[0] ** 4 * ROAD.length / v) ** 0.25, rel=1e-12)
+
+
+def test_waves_of_a_temporal_band_sit_in_that_band_at_any_speed():
+    road = RoadSpec(band=(2.0, 20.0), n_waves=16, length=50.0, band_kind="temporal")
+    for v in (5.0, 20.0):
+        ex = spectral.road_excitation(road, v, expectation="waves", seed=1)
+        # eq. (5) on the band in Hz: N midpoints of equal sub-bands of [2, 20] Hz
+        np.testing.assert_allclose(ex.f, 2.0 + (np.arange(16) + 0.5) * 18.0 / 16, rtol=1e-12)
+
+
+def test_linearisation_fixed_point_and_its_report():
+    ex = spectral.road_excitation(ROAD, 15.0)
+    lin = spectral.linearise(BUS, LIN, ex)
+    assert (lin.c_eq, lin.mean_force, lin.sdd_mean, lin.iterations, lin.converged,
+            lin.method) == (1e4, 0.0, 0.0, 0, True, "exact")
+    lin = spectral.linearise(BUS, TWO, ex)
+    # sigma_v: the r.m.s. relative velocity x_s' - x_u' of eq. (1)-(2) at c_eq (reference.py)
+    iw = 2j * np.pi * ex.f
+    X = ref.receptance(BUS, lin.c_eq, 2 * np.pi * ex.f)
+    assert lin.sigma_v == pytest.approx(np.sqrt(np.sum(ex.q * np.abs(iw * (X[:, 1] - X[:, 0])) ** 2)),
+                                        rel=1e-9)
+    # the fixed point c = c_eq(sigma_v(c)) to the documented rtol 1e-10
+    assert spectral.equivalent_damping(TWO, lin.sigma_v) == pytest.approx(lin.c_eq, rel=1e-9)
+    # the iterations reported are the fixed-point steps taken from c_s0 (counted here)
+    c, n = TWO.c_equivalent, 0
+    while True:
+        Xc = ref.receptance(BUS, c, 2 * np.pi * ex.f)
+        s = np.sqrt(np.sum(ex.q * np.abs(iw * (Xc[:, 1] - Xc[:, 0])) ** 2))
+        c_new, n = spectral.equivalent_damping(TWO, s), n + 1
+        if abs(c_new - c) <= 1e-10 * c:
+            break
+        c = c_new
+    assert lin.method == "fixed-point" and lin.iterations == n and lin.converged
