@@ -13,7 +13,8 @@ Usage::
         [-- MUTANT_GLOB ...]
 
 e.g. ``python benchmarks/mutation_module.py pareto /tmp/mut-pareto tests/test_pareto.py``.
-Writes ``OUTDIR/results.txt`` (``mutmut results --all true``) and prints the per-module table
+``MUTMUT_TIMEOUT_MULTIPLIER`` (default 15, mutmut's) scales the time a mutant may take before it
+counts as a timeout (killed).  Writes ``OUTDIR/results.txt`` (``mutmut results --all true``) and prints the per-module table
 of ``mutation_summary.py``; ``mutmut show NAME`` run in OUTDIR shows a mutant.  With
 ``--sample N``, mutmut first only generates the mutants (a glob that matches none), then runs a
 seeded random sample of N of those the globs select (``random.Random(S).sample``, names in
@@ -42,6 +43,7 @@ def section(module: str, tests: list[str]) -> str:
         f'only_mutate = ["src/ridelab/{module}.py"]\n'
         'also_copy = ["README.md", "benchmarks"]\n'
         'process_isolation = "forkserver"\n'
+        f'timeout_multiplier = {os.environ.get("MUTMUT_TIMEOUT_MULTIPLIER", "15.0")}\n'
         'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x", "--basetemp=.pytest-tmp"]\n'
         f"pytest_add_cli_args_test_selection = [{q}]\n"
     )
