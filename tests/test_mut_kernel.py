@@ -54,3 +54,23 @@ def test_narrow_batches_and_histories_use_the_reference_kernel(monkeypatch):
     calls.clear()
     engine.simulate(four, workers=1)
     assert calls == [("pairs", (2, 2))]               # four lanes: two pairs, no odd one
+
+
+def test_a_batch_partly_in_simd_lanes_and_partly_not(monkeypatch):
+    from ridelab import lanes
+
+    # MIN_LANES dampers on seed 1 (one SIMD group) and one lane on seed 2 (another road row,
+    # alone: the rest path), in one batch; every lane as it is alone, bit for bit
+    cases = [engine.Case(BUS_TABLE1, damper.linear(8e3 + 1e3 * i), ROAD, 10.0, 1)
+             for i in range(lanes.MIN_LANES)] + [engine.Case(BUS_TABLE1, damper.linear(1e4), ROAD, 10.0, 2)]
+    assert engine.plan(cases) == [list(range(lanes.MIN_LANES + 1))]
+    ran = []
+    real = lanes.run
+    monkeypatch.setattr(lanes, "run", lambda *a: ran.append(len(a[-1])) or real(*a))
+    calls = spy(monkeypatch)
+    m = engine.simulate(cases, workers=1)
+    assert ran == [lanes.MIN_LANES] and calls == [("batch", 1)]
+    monkeypatch.setattr(kernel, "PAIRED", False)
+    monkeypatch.setattr(lanes, "ENABLED", False)
+    for i, c in enumerate(cases):
+        assert np.array_equal(m[i], engine.simulate([c], workers=1)[0]), i

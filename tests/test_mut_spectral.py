@@ -268,3 +268,21 @@ def test_linearisation_fixed_point_and_its_report():
             break
         c = c_new
     assert lin.method == "fixed-point" and lin.iterations == n and lin.converged
+
+
+def test_digital_weighting_is_the_engines_filter_at_its_step():
+    from ridelab import engine
+
+    # 0.5 m/s: the road band (0.25-25 Hz) puts the step at its 1000 Hz floor, where the DVA of
+    # the digital Wk is 7e-6 from the analog one's (far above the rounding tolerance below)
+    case = engine.Case(BUS, LIN, ROAD, 0.5, 1)
+    got = spectral.spectral_metrics([case], weighting="digital")[0]
+    fs = 1.0 / engine.time_grid(case, ROAD.waves(1, 0.5)).h     # the engine's sampling rate
+    assert 1000.0 <= fs < 1100.0
+    ex = spectral.road_excitation(ROAD, 0.5)
+    H = -(2 * np.pi * ex.f) ** 2 * ref.receptance(BUS, 1e4, 2 * np.pi * ex.f)[:, 2]
+    # reference.py's bilinear Wk at that rate, the same quadrature sum: rounding
+    want = np.sqrt(np.sum(ex.q * np.abs(H * ref.wk_bilinear(ex.f, fs)) ** 2))
+    assert got[0] == pytest.approx(want, rel=1e-9)
+    analog = spectral.spectral_metrics([case])[0]
+    assert abs(got[0] / analog[0] - 1) > 1e-6          # informative: 1000x the tolerance above
