@@ -291,3 +291,38 @@ def test_vehicle_and_damper_arrays_for_the_kernel():
     np.testing.assert_array_equal(rd[1], d)
     s0, off, rb, rd = engine._damper_arrays([LIN])
     assert rb.shape == (1, 1) and rd[0, 0] == 0.0    # one padded ramp of zero slope
+
+
+def test_measured_road_velocity_drives_the_tyre_damping():
+    # test_measured_road.py's comparison (a profile sampled from synthetic waves against those
+    # waves) with a tyre damping c_t of 3000 N s/m, so that the road velocity v dy/dx matters:
+    # a wrong road velocity then moves TDL by far more than the 2e-3 of that comparison
+    import dataclasses
+
+    veh = dataclasses.replace(BUS_TABLE1, c_t=3000.0)
+    road = RoadSpec(band=(0.5, 10.0), n_waves=128, length=30.0)
+    v, run_in = 10.0, 6.0                 # 6 s: the start transient decays to ~1e-5 (as there)
+    D = v * run_in
+    x = np.arange(-D, road.length + 1e-9, 0.005)       # 5 mm: 20 points per shortest wave
+    prof = MeasuredRoad(x + D, road.waves(3).elevation(x))
+    m_p = engine.simulate([engine.Case(veh, LIN, prof, v, 1, step=2.5e-4, run_in=run_in)])[0]
+    m_s = engine.simulate([engine.Case(veh, LIN, road, v, 3, step=2.5e-4, run_in=0.0)])[0]
+    for k in range(4):
+        assert m_p[k] == pytest.approx(m_s[k], rel=2e-3), engine.METRICS[k]
+    # informative: without the tyre damping the TDL is another number
+    m_0 = engine.simulate([engine.Case(dataclasses.replace(veh, c_t=0.0), LIN, road, v, 3,
+                                       step=2.5e-4, run_in=0.0)])[0]
+    assert abs(m_0[3] / m_s[3] - 1) > 1e-2
+
+
+def test_divergence_names_the_lane_that_diverged():
+    import dataclasses
+
+    road = RoadSpec(band=(0.5, 50.0), n_waves=16, length=50.0)
+    # a vehicle 100x softer everywhere is stable at 0.05 s; the bus (its wheel hop) is not
+    soft = dataclasses.replace(BUS_TABLE1, k_t=BUS_TABLE1.k_t / 100, k_s=BUS_TABLE1.k_s / 100,
+                               k_d=BUS_TABLE1.k_d / 100, c_t=0.0)
+    ok = engine.Case(soft, damper.linear(100.0, name="soft"), road, 10.0, 1, step=0.05)
+    assert np.isfinite(engine.run_batch([ok])[0]).all()
+    with pytest.raises(engine.SimulationDiverged, match=r"^simulation diverged \(linear at 36 km/h"):
+        engine.run_batch([ok, engine.Case(BUS_TABLE1, LIN, road, 10.0, 1, step=0.05)])
