@@ -62,7 +62,7 @@ def test_auto_run_in_is_three_time_constants_of_the_slowest_mode():
         3.0 / slowest_decay_rate(BUS_TABLE1, 1e4), rel=1e-9)
 
 
-@pytest.mark.parametrize("kmh", [5.0, 30.0, 90.0])
+@pytest.mark.parametrize("kmh", [1.8, 5.0, 30.0, 90.0])   # 1.8 km/h: the 1000 Hz floor sets h
 def test_time_grid_on_a_synthetic_road(kmh):
     v = kmh / 3.6
     road = RoadSpec(band=(0.5, 50.0), n_waves=64, length=20.0)
@@ -95,6 +95,12 @@ def test_time_grid_with_a_given_step_and_run_in():
     # the automatic step given explicitly: used as is, and it fits the period (FFT road)
     g = engine.time_grid(engine.Case(BUS_TABLE1, LIN, ROAD, v, 1, step=auto.h), waves)
     assert g.h == auto.h and g.fft and g.n_rec == auto.n_rec
+    # a step making the period an odd number of half steps: still one FFT (K = period / (v h/2))
+    K = round(waves.period / (v * auto.h / 2)) + 1
+    assert K % 2 == 1
+    g = engine.time_grid(engine.Case(BUS_TABLE1, LIN, ROAD, v, 1, step=2 * waves.period / (v * K)),
+                         waves)
+    assert g.fft
     # 0.1 % longer: not a whole number of half steps per period any more (no FFT)
     g = engine.time_grid(engine.Case(BUS_TABLE1, LIN, ROAD, v, 1, step=auto.h * 1.001), waves)
     assert g.h == auto.h * 1.001 and not g.fft
@@ -111,13 +117,14 @@ def test_time_grid_with_a_given_step_and_run_in():
 
 
 def test_time_grid_on_a_measured_road():
-    x = np.linspace(0.0, 50.0, 501)            # 0.1 m spacing
+    x = np.linspace(0.0, 50.0, 1001)           # 0.05 m spacing
     prof = MeasuredRoad(x, 0.01 * np.sin(x))
     v = 10.0
     g = engine.time_grid(engine.Case(BUS_TABLE1, LIN, prof, v, 1, run_in=0.5), None)
-    # Nyquist of the samples: 0.5 v / 0.1 m = 50 Hz; 20 steps a period, and >= 1000 Hz
-    assert g.h == pytest.approx(min(1 / (20 * max(50.0, top_natural_frequency(BUS_TABLE1))),
+    # Nyquist of the samples: 0.5 v / 0.05 m = 100 Hz; 20 steps a period (and >= 1000 Hz)
+    assert g.h == pytest.approx(min(1 / (20 * max(100.0, top_natural_frequency(BUS_TABLE1))),
                                     1e-3), rel=1e-12)
+    assert g.h == pytest.approx(5e-4, rel=1e-12)
     assert not g.fft and g.x_start == 0.0
     # the run-in and the record both lie on the 50 m profile, the last stage at its end
     assert g.n_run_in == math.ceil(0.5 / g.h - 1e-9)
