@@ -42,7 +42,12 @@ does not depend on the batch it runs in.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from . import lanes
+
+lanes.prefer_512_bit()   # before the first @njit of the process: see ridelab.lanes
+
+from numba import njit  # noqa: E402
 
 #: Per-station parameter rows: inverse unsprung mass, suspension spring, tyre spring and
 #: damping, lever arms, static load, its inverse, tyre-force cap, stop clearances (bump,
@@ -61,7 +66,7 @@ AT_SDD2, AT_SDDMAX, AT_SDDMIN, AT_SDDSUM, AT_TDL2, AT_TDLMAX, AT_TYMIN, AT_OFF =
 N_AT = 8
 
 
-@njit(cache=True, nogil=True, boundscheck=False)
+@njit(cache=True, nogil=True, boundscheck=False, inline="always")
 def _deriv(nst, nb, nse, l, q, v, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, a, fse, ft_o, d_o):
     """Accelerations ``a`` of state ``(q, v)``; the seat forces, tyre forces, deflections."""
     R = rb.shape[2]
