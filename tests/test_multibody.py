@@ -636,3 +636,80 @@ def test_generated_kernel_flags_divergence():
     y, yd = _road_rows(10.0, 0.05, 3000, [0.0, -6.0])
     out = mb.simulate(ms, y, yd, 0.05, 3000, 0, rows=[[0, 1]] * 8, kernel="lanes")
     assert out.fail.all()
+
+
+# --------------------------------------------------------------------------- semi-active dampers
+from ridelab import semiactive  # noqa: E402
+
+_LAWS = [semiactive.make("skyhook", 2000.0, 20000.0, c_sky=15000.0),
+         semiactive.make("skyhook", 2000.0, 20000.0, law="on-off"),
+         semiactive.make("groundhook", 2000.0, 20000.0, c_ground=8000.0, tau_s=0.005),
+         semiactive.make("hybrid", 2000.0, 20000.0, c_sky=15000.0, c_ground=8000.0, alpha=0.6),
+         semiactive.make("add", 2000.0, 20000.0),
+         semiactive.make("add", 2000.0, 20000.0, tau_s=0.01),
+         semiactive.make("active-skyhook", 2000.0, c_sky=15000.0)]
+
+
+@pytest.mark.parametrize("law", _LAWS, ids=lambda d: f"{d.kind}-{d.law}-{d.tau}")
+def test_semiactive_quarter_3dof_equals_the_semiactive_kernel_bit_for_bit(law):
+    # the law's force (the same damper_force), the lag state by the same RK4, in the seed
+    # order: every accumulator and the final state identical to rk4_semiactive's
+    from ridelab._kernel_semiactive import rk4_semiactive
+    m = models.VehicleSpec.from_vehicle(BUS_TABLE1).build(law)
+    road = RoadSpec(band=(0.5, 50.0), n_waves=64, length=20.0)
+    v, h, n, n_ri = 10.0, 1e-3, 3000, 200
+    y, yd = mb.sample_inputs(m, road.waves(2, v), 0.0, h, n, v)
+    p = engine._vehicle_array([BUS_TABLE1])
+    q = semiactive.law_array([law])
+    c = q[:, semiactive.Q_CMIN].copy()
+    sos = iso2631.digital_sos("Wk", 1 / h)
+    u, z, acc = np.zeros((1, 6)), np.zeros((1, sos.shape[0], 2)), np.zeros((1, kernel.N_ACC))
+    rk4_semiactive(h, np.array([n_ri]), np.array([n]), np.array([0]), np.array([0]), y, yd, p, q,
+                   c, sos, u, z, acc, np.zeros((1, 0, kernel.N_HIST)), 1)
+    out = mb.simulate([m], y, yd, h, n, n_ri, rows=[[0]])
+    assert np.array_equal(out.state, u) and np.array_equal(out.filter_state[:, 0], z)
+    for mine, seed in (("aw2", kernel.A_AW2), ("ad2", kernel.A_AD2), ("as2", kernel.A_AS2),
+                       ("aw4", kernel.A_AW4), ("awmax", kernel.A_AWMAX)):
+        assert out.seat[mine][0, 0] == acc[0, seed], mine
+    for mine, seed in (("sdd2", kernel.A_SDD2), ("tdl2", kernel.A_TDL2), ("sddsum", kernel.A_SDDMEAN)):
+        assert out.station[mine][0, 0] == acc[0, seed], mine
+    # and the law acts: its ride differs from the passive c_min damper's
+    passive = mb.simulate([models.VehicleSpec.from_vehicle(BUS_TABLE1).build(2000.0)], y, yd, h, n,
+                          n_ri, rows=[[0]])
+    assert abs(passive.seat["aw2"][0, 0] / out.seat["aw2"][0, 0] - 1) > 1e-3
+
+
+def test_semiactive_on_a_full_vehicle_of_identical_tracks_equals_the_pitch_plane():
+    # each side's law carries half of the axle's coefficients: on one track the symmetric full
+    # vehicle's two sides give the pitch plane's axle force (halving is exact), to round-off
+    # (1e-9, as for the passive case above); "add" needs one station and is refused here
+    seats = (Seat("driver", 100.0, 25000.0, 1000.0, x_m=5.0),)
+    pp = VehicleSpec("pitch-plane", 11000.0, FRONT, REAR, seats, i_y=90000.0, a_m=3.8, b_m=2.2)
+    fv = VehicleSpec("full", 11000.0, FRONT, dataclasses.replace(REAR, track_m=2.0), seats,
+                     i_y=90000.0, a_m=3.8, b_m=2.2, i_x=12000.0)
+    sky = semiactive.make("skyhook", 4000.0, 40000.0, c_sky=30000.0, tau_s=0.005)
+    speed, h, N = 10.0, 1e-3, 2000
+    y, yd = _road_rows(speed, h, N, [0.0, -6.0])
+    op = mb.simulate([pp.build(sky, sky)], y, yd, h, N, 0, rows=[[0, 1]])
+    of = mb.simulate([fv.build(sky, sky)], y, yd, h, N, 0, rows=[[0, 0, 1, 1]])
+    np.testing.assert_allclose(of.seat["aw2"], op.seat["aw2"], rtol=1e-9)
+    np.testing.assert_allclose(of.station["sdd2"][0], np.repeat(op.station["sdd2"][0], 2), rtol=1e-9)
+    passive = mb.simulate([pp.build(4000.0, 4000.0)], y, yd, h, N, 0, rows=[[0, 1]])
+    assert abs(passive.seat["aw2"][0, 0] / op.seat["aw2"][0, 0] - 1) > 1e-3
+    with pytest.raises(ValueError, match="one-station"):
+        mb.simulate([pp.build(semiactive.make("add", 2000.0, 20000.0))], y, yd, h, N, 0,
+                    rows=[[0, 1]])
+
+
+def test_generated_module_is_the_generators_output():
+    # src/ridelab/_kernel_multi.py is written by benchmarks/gen_kernel_multi.py: in sync
+    import importlib.util
+    import pathlib
+    root = pathlib.Path(__file__).resolve().parents[1]
+    gen = root / "benchmarks" / "gen_kernel_multi.py"
+    if not gen.exists():
+        pytest.skip("generator not in this tree")
+    spec = importlib.util.spec_from_file_location("gen_kernel_multi", gen)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert (root / "src" / "ridelab" / "_kernel_multi.py").read_text() == mod.generate()

@@ -35,6 +35,12 @@ Per-station parameter rows ``pst[l, i, :]``: ``ST_*``; per-seat rows ``pse[l, s,
 (rows ``AS_*``) and ``acc_st[l, i, :]`` (rows ``AT_*``), sums over the recorded steps
 (the samples at ``t_k``, stage 1 of each step, as in the seed kernel).
 
+Semi-active dampers (issue 15's laws, :mod:`ridelab.semiactive`), per lane: the station's
+force is the law's (:func:`ridelab._kernel_semiactive.damper_force`) of the body's velocity at
+the station, the wheel's and their difference, with the actuator lag state integrated by the
+same RK4; for the quarter-3dof model the operations are those of
+:func:`ridelab._kernel_semiactive.rk4_semiactive` (bit-identical results).
+
 The arithmetic is plain IEEE double, no fast-math or FMA contraction: a lane's result
 does not depend on the batch it runs in.
 """
@@ -48,6 +54,9 @@ from . import lanes
 lanes.prefer_512_bit()   # before the first @njit of the process: see ridelab.lanes
 
 from numba import njit  # noqa: E402
+
+from ._kernel_semiactive import damper_force  # noqa: E402
+from .semiactive import Q_ALPHA, Q_CGND, Q_CMAX, Q_CMIN, Q_CSKY, Q_LAW, Q_TAU  # noqa: E402
 
 #: Per-station parameter rows: inverse unsprung mass, suspension spring, tyre spring and
 #: damping, lever arms, static load, its inverse, tyre-force cap, stop clearances (bump,
@@ -67,8 +76,10 @@ N_AT = 8
 
 
 @njit(cache=True, nogil=True, boundscheck=False, inline="always")
-def _deriv(nst, nb, nse, l, q, v, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, a, fse, ft_o, d_o):
-    """Accelerations ``a`` of state ``(q, v)``; the seat forces, tyre forces, deflections."""
+def _deriv(nst, nb, nse, l, q, v, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, sa, semi, clag,
+           dc, a, fse, ft_o, d_o):
+    """Accelerations ``a`` of state ``(q, v)`` (and the lag states' rates ``dc`` of semi-active
+    dampers at lag states ``clag``); the seat forces, tyre forces, deflections."""
     R = rb.shape[2]
     z = q[nst]
     vz = v[nst]
@@ -120,12 +131,20 @@ def _deriv(nst, nb, nse, l, q, v, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, 
         vu = v[i]
         d = zb - xu
         vr = vzb - vu
-        fd = s0[l, i] * vr + off[l, i]
-        for r in range(R):
-            qq = vr - rb[l, i, r]
-            if qq > 0.0:
-                fd += rd[l, i, r] * qq
         fsp = pst[l, i, ST_KS] * d
+        if semi[l] != 0:
+            # a law of ridelab.semiactive, with the body's velocity at the station and, for
+            # "add" (one station only), the body's other forces: the seats' minus the spring's
+            fd, dci = damper_force(int(sa[l, i, Q_LAW]), sa[l, i, Q_CMIN], sa[l, i, Q_CMAX],
+                                   sa[l, i, Q_CSKY], sa[l, i, Q_CGND], sa[l, i, Q_ALPHA],
+                                   sa[l, i, Q_TAU], vzb, vu, vr, fz - fsp, clag[i])
+            dc[i] = dci
+        else:
+            fd = s0[l, i] * vr + off[l, i]
+            for r in range(R):
+                qq = vr - rb[l, i, r]
+                if qq > 0.0:
+                    fd += rd[l, i, r] * qq
         ft = pst[l, i, ST_KT] * (xu - yy[i]) + pst[l, i, ST_CT] * (vu - yv[i])
         cap = pst[l, i, ST_CAP]
         if ft > cap:
@@ -166,7 +185,7 @@ def _deriv(nst, nb, nse, l, q, v, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, 
 
 @njit(cache=True, nogil=True, boundscheck=False)
 def rk4_multi(h, nb, n_run_in, n_steps, offset, rows, y, yd, pst, s0, off, rb, rd, pb, pse, stops,
-              sos, u, zf, acc_se, acc_st, done, fail, hist, hist_every):
+              sa, semi, cst, sos, u, zf, acc_se, acc_st, done, fail, hist, hist_every):
     """Integrate ``n_steps[l]`` RK4 steps of the model of every lane ``l`` (module notes).
 
     Parameters
@@ -194,6 +213,14 @@ def rk4_multi(h, nb, n_run_in, n_steps, offset, rows, y, yd, pst, s0, off, rb, r
         Seat parameters (rows ``SE_*``).
     stops : ndarray of int, shape (W,)
         1 where the lane has bump/rebound stops.
+    sa : ndarray, shape (W, n_st, N_Q)
+        Semi-active law of each station (:func:`ridelab.semiactive.law_array`, the
+        coefficients times the station's share); used where ``semi`` is 1.
+    semi : ndarray of int, shape (W,)
+        1 where the lane's dampers are semi-active (:mod:`ridelab.semiactive`, the same
+        force and lag-state arithmetic as :func:`ridelab._kernel_semiactive.rk4_semiactive`).
+    cst : ndarray, shape (W, n_st)
+        Actuator lag states ``c`` (N s/m), integrated by the same RK4; overwritten.
     sos : ndarray, shape (S, 6)
         Wk weighting of every seat's acceleration (second-order sections, DF-II transposed).
     u : ndarray, shape (W, 2 n_dof)
@@ -239,10 +266,20 @@ def rk4_multi(h, nb, n_run_in, n_steps, offset, rows, y, yd, pst, s0, off, rb, r
     dd = np.empty(nst)
     yy = np.empty(nst)
     yv = np.empty(nst)
+    c1 = np.empty(nst)
+    c2 = np.empty(nst)
+    c3 = np.empty(nst)
+    c4 = np.empty(nst)
+    d1 = np.zeros(nst)
+    d2 = np.zeros(nst)
+    d3 = np.zeros(nst)
+    d4 = np.zeros(nst)
     for l in range(W):
         for k in range(n):
             q[k] = u[l, k]
             v[k] = u[l, n + k]
+        for i in range(nst):
+            c1[i] = cst[l, i]
         nri = n_run_in[l]
         o = offset[l]
         k_done = 0
@@ -251,8 +288,8 @@ def rk4_multi(h, nb, n_run_in, n_steps, offset, rows, y, yd, pst, s0, off, rb, r
             for i in range(nst):
                 yy[i] = y[rows[l, i], j]
                 yv[i] = yd[rows[l, i], j]
-            _deriv(nst, nb, nse, l, q, v, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, a1, fse,
-                   ft, dd)
+            _deriv(nst, nb, nse, l, q, v, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, sa, semi, c1,
+                   d1, a1, fse, ft, dd)
             rec = k >= nri
             kr = k - nri
             hrow = -1
@@ -322,14 +359,18 @@ def rk4_multi(h, nb, n_run_in, n_steps, offset, rows, y, yd, pst, s0, off, rb, r
             for m in range(n):
                 q2[m] = q[m] + half * v[m]
                 v2[m] = v[m] + half * a1[m]
-            _deriv(nst, nb, nse, l, q2, v2, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, a2, fse,
-                   ft, dd)
+            for i in range(nst):
+                c2[i] = c1[i] + half * d1[i]
+            _deriv(nst, nb, nse, l, q2, v2, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, sa, semi,
+                   c2, d2, a2, fse, ft, dd)
             # ---- stage 3 at t_k + h/2
             for m in range(n):
                 q3[m] = q[m] + half * v2[m]
                 v3[m] = v[m] + half * a2[m]
-            _deriv(nst, nb, nse, l, q3, v3, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, a3, fse,
-                   ft, dd)
+            for i in range(nst):
+                c3[i] = c1[i] + half * d2[i]
+            _deriv(nst, nb, nse, l, q3, v3, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, sa, semi,
+                   c3, d3, a3, fse, ft, dd)
             # ---- stage 4 at t_k + h
             for i in range(nst):
                 yy[i] = y[rows[l, i], j + 2]
@@ -337,13 +378,18 @@ def rk4_multi(h, nb, n_run_in, n_steps, offset, rows, y, yd, pst, s0, off, rb, r
             for m in range(n):
                 q4[m] = q[m] + h * v3[m]
                 v4[m] = v[m] + h * a3[m]
-            _deriv(nst, nb, nse, l, q4, v4, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, a4, fse,
-                   ft, dd)
+            for i in range(nst):
+                c4[i] = c1[i] + h * d3[i]
+            _deriv(nst, nb, nse, l, q4, v4, yy, yv, pst, s0, off, rb, rd, pb, pse, stops, sa, semi,
+                   c4, d4, a4, fse, ft, dd)
             # ---- update
             for m in range(n):
                 q[m] += sixth * (v[m] + 2.0 * (v2[m] + v3[m]) + v4[m])
             for m in range(n):
                 v[m] += sixth * (a1[m] + 2.0 * (a2[m] + a3[m]) + a4[m])
+            if semi[l] != 0:
+                for i in range(nst):
+                    c1[i] += sixth * (d1[i] + 2.0 * (d2[i] + d3[i]) + d4[i])
             k_done = k + 1
             if (k & 1023) == 1023:
                 # divergence guard: a displacement beyond 1e3 (m, rad) or a NaN ends the lane
@@ -363,4 +409,6 @@ def rk4_multi(h, nb, n_run_in, n_steps, offset, rows, y, yd, pst, s0, off, rb, r
         for m in range(n):
             u[l, m] = q[m]
             u[l, n + m] = v[m]
+        for i in range(nst):
+            cst[l, i] = c1[i]
         done[l] = k_done - nri if k_done > nri else 0

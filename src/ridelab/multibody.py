@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import semiactive
 from .models import LumpedModel
 from .vehicle import G
 
@@ -230,7 +231,9 @@ def pack(models, nonlinear=None) -> dict:
     Returns
     -------
     dict
-        ``pst, s0, off, rb, rd, pb, pse, stops`` and the body dof count ``nb``.
+        ``pst, s0, off, rb, rd, pb, pse, stops``, the semi-active laws ``sa``, flags ``semi``
+        and lag states ``cst`` (:func:`ridelab.kernel_multi.rk4_multi`) and the body dof
+        count ``nb``.
     """
     from . import kernel_multi as KM
 
@@ -248,11 +251,29 @@ def pack(models, nonlinear=None) -> dict:
     pb = np.ones((W, 3))
     pse = np.zeros((W, nse, KM.N_SE))
     stops = np.zeros(W, dtype=np.int64)
+    sa = np.zeros((W, nst, semiactive.N_Q))
+    semi = np.zeros(W, dtype=np.int64)
+    cst = np.zeros((W, nst))
     for l, (m, nl) in enumerate(zip(models, nonlinear)):
         if nl.stops and len(nl.stops) != nst:
             raise ValueError(f"nonlinear.stops: {len(nl.stops)} entries for {nst} stations")
         Wst = static_loads(m)
+        laws = [semiactive.is_semiactive(st.damper) for st in m.stations]
+        if any(laws) and not all(laws):
+            raise ValueError("multibody.simulate: a lane's dampers must be all semi-active or "
+                             "all passive")
         for i, st in enumerate(m.stations):
+            if laws[i]:
+                q = semiactive.law_array([st.damper])[0]
+                if int(q[semiactive.Q_LAW]) == semiactive.ADD and nst > 1:
+                    raise ValueError(f"damper {st.damper.name}: type 'add' (acceleration-driven) "
+                                     "needs a one-station model (quarter-3dof or quarter-2dof)")
+                for k in (semiactive.Q_CMIN, semiactive.Q_CMAX, semiactive.Q_CSKY,
+                          semiactive.Q_CGND):
+                    q[k] *= st.share
+                sa[l, i] = q
+                cst[l, i] = q[semiactive.Q_CMIN]     # the lag state starts at c_min
+                semi[l] = 1
             a, b, d, o = st.damper.ramps()
             sh = float(st.share)
             s0[l, i], off[l, i] = sh * a, sh * o
@@ -275,7 +296,8 @@ def pack(models, nonlinear=None) -> dict:
         pb[l, :nb] = [1.0 / x for x in m.body.masses()]
         for s, seat in enumerate(m.seats):
             pse[l, s] = (1.0 / seat.m_d, seat.k_d, seat.c_d, seat.x_m, seat.y_m)
-    return dict(nb=nb, pst=pst, s0=s0, off=off, rb=rb, rd=rd, pb=pb, pse=pse, stops=stops)
+    return dict(nb=nb, pst=pst, s0=s0, off=off, rb=rb, rd=rd, pb=pb, pse=pse, stops=stops, sa=sa,
+                semi=semi, cst=cst)
 
 
 def _lane_ints(x, W, name):
@@ -294,7 +316,10 @@ def simulate(models, y, yd, h, n_steps, n_run_in, *, rows, x0=None, z0=None, non
     models : list of LumpedModel
         One per lane, all of the same model kind, station and seat count (parameters and
         per-station damper laws may differ; a station's law is its
-        :class:`ridelab.damper.PiecewiseLinearDamper` times ``Station.share``).
+        :class:`ridelab.damper.PiecewiseLinearDamper` times ``Station.share``, or a
+        :class:`ridelab.semiactive.SemiActiveDamper` whose coefficients are scaled by the
+        share, with the body's velocity at the station as its "sprung" velocity; ``"add"``
+        on one-station models only; a lane's dampers all passive or all semi-active).
     y, yd : ndarray, shape (n_rows, >= offset + 2 n_steps + 1)
         Road elevation (m) and its time derivative (m/s) at half steps (column ``2k``
         at ``t_k``, ``2k+1`` at ``t_k + h/2``), one row per wheel input, each sampled at
@@ -385,14 +410,17 @@ def simulate(models, y, yd, h, n_steps, n_run_in, *, rows, x0=None, z0=None, non
                            acc_se, acc_st, done, fail, force=(kernel == "lanes"))
     if todo.all():
         KM.rk4_multi(h, nb, n_run_in, n_steps, offset, rows, y, yd, prm["pst"], prm["s0"],
-                     prm["off"], prm["rb"], prm["rd"], prm["pb"], prm["pse"], prm["stops"], sos,
-                     u, zf, acc_se, acc_st, done, fail, hist, every)
+                     prm["off"], prm["rb"], prm["rd"], prm["pb"], prm["pse"], prm["stops"],
+                     prm["sa"], prm["semi"], prm["cst"], sos, u, zf, acc_se, acc_st, done, fail,
+                     hist, every)
     elif todo.any():
         r = np.flatnonzero(todo)
         ur, zr, ar, tr, dr, fr = u[r], zf[r], acc_se[r], acc_st[r], done[r], fail[r]
+        cr = prm["cst"][r]
         KM.rk4_multi(h, nb, n_run_in[r], n_steps[r], offset[r], rows[r], y, yd, prm["pst"][r],
                      prm["s0"][r], prm["off"][r], prm["rb"][r], prm["rd"][r], prm["pb"][r],
-                     prm["pse"][r], prm["stops"][r], sos, ur, zr, ar, tr, dr, fr, hist[r], every)
+                     prm["pse"][r], prm["stops"][r], prm["sa"][r], prm["semi"][r], cr, sos, ur,
+                     zr, ar, tr, dr, fr, hist[r], every)
         u[r], zf[r], acc_se[r], acc_st[r], done[r], fail[r] = ur, zr, ar, tr, dr, fr
     acc_st[:, :, KM.AT_OFF] *= h
     seat = {k: acc_se[:, :, i] for i, k in enumerate(SEAT_ACC)}
@@ -428,8 +456,9 @@ def _run_lanes(prm, model, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf
     """Run the lanes that fit the generated SIMD kernel (:mod:`ridelab._kernel_multi`) in it.
 
     Lanes on the same road rows with the same last sample, recorded step count and stop
-    option, an even ``offset`` (whole steps), at least :data:`MIN_LANES` of them (any number
-    if ``force``), run in chunks of ``W`` lanes in lockstep; the arrays of those lanes are
+    option, an even ``offset`` (whole steps), passive dampers (semi-active lanes run in the
+    reference kernel), at least :data:`MIN_LANES` of them (any number if ``force``), run in
+    chunks of ``W`` lanes in lockstep; the arrays of those lanes are
     written in place (bit-identical to :func:`ridelab.kernel_multi.rk4_multi`, except the
     entries of a diverged lane other than its flag, and ``done``, which is the recorded
     step count).  Returns the mask of the lanes done.
@@ -445,12 +474,13 @@ def _run_lanes(prm, model, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf
         return ran
     topo, R = var
     key = np.concatenate([rows, (offset + 2 * n_steps)[:, None], (n_steps - n_run_in)[:, None],
-                          prm["stops"][:, None], (offset % 2)[:, None]], axis=1)
+                          prm["stops"][:, None], (offset % 2)[:, None], prm["semi"][:, None]],
+                         axis=1)
     _, inv = np.unique(key, axis=0, return_inverse=True)
     inv = inv.ravel()
     for g in range(int(inv.max()) + 1):
         idx = np.flatnonzero(inv == g)
-        if offset[idx[0]] % 2 or (idx.size < MIN_LANES and not force):
+        if offset[idx[0]] % 2 or prm["semi"][idx[0]] or (idx.size < MIN_LANES and not force):
             continue
         _lanes_group(KX, topo, R, prm, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf,
                      acc_se, acc_st, done, fail, idx)
