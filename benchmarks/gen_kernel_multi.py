@@ -13,6 +13,9 @@ bit-identical to the reference's (``tests/test_multibody.py``).  The layout is t
   turns it into full-width vector code;
 * the lanes of a chunk drive on the same road rows (one per wheel input): the samples of a
   step are loaded once, outside the lane loop, and broadcast;
+* semi-active dampers (:mod:`ridelab.semiactive`, unrolled variants ``..._sa_<s|n>``): every
+  law's coefficient is computed and the lane's law selected (the values of
+  ``_kernel_semiactive.damper_force``), the lag state integrated with the others;
 * the ramp damper, the unilateral tyre's cap and the stops are branch-free selects (the
   exact results of the reference's ``if``), unrolled over the ramp count ``R`` of the
   variant (spare ramps have breakpoint ``+inf`` and never act);
@@ -58,6 +61,8 @@ TOPOLOGIES["fg"] = (4, 3, None)
 
 ST_PARAMS = ("imu", "ks", "kt", "ct", "lx", "ly", "w", "iw", "cap", "a0", "f0", "cb", "cr",
              "kst", "cst")
+#: Per-station rows of a semi-active law (ridelab.semiactive.law_array) and its lag state.
+SA_PARAMS = ("code", "cmin", "cmax", "csky", "cgnd", "alpha", "tau", "c", "i_c")
 ST_ACC = ("sdd2", "sddmax", "sddmin", "sddsum", "tdl2", "tdlmax", "tymin", "off")
 SE_PARAMS = ("imd", "kd", "cd", "sx", "sy")
 SE_ACC = ("aw2", "ad2", "as2", "aw4", "awmax", "admax", "asmax")
@@ -75,6 +80,7 @@ def fixed_rows(nst, nb, R):
     names = []
     for I in range(nst):
         names += [f"st{I}_{p}" for p in ST_PARAMS]
+        names += [f"st{I}_{p}" for p in SA_PARAMS]
         names += [f"st{I}_rb{r}" for r in range(R)] + [f"st{I}_rd{r}" for r in range(R)]
     names += ["ib0", "ib1", "ib2"]
     n0 = nst + nb
@@ -96,7 +102,37 @@ def layout(nst, nb, nse, R):
 
 
 # --------------------------------------------------------------------------- the unrolled lane-step
-def _deriv(nst, nb, nse, R, stops, t, Q, V, j, out):
+def _semi_force(I, t, vu, clag):
+    """The semi-active damper force ``fd`` and lag rate ``dc<I>_<t>``: the values of
+    ridelab._kernel_semiactive.damper_force, every law computed and the lane's selected."""
+    return [
+        "f0s = fz - fsp",
+        "ps = vzb * vr > 0.0",
+        f"pg = -{vu} * vr > 0.0",
+        f"lag = tau{I} > 0.0",
+        f"ce = min(max({clag}, cmin{I}), cmax{I}) if lag else cmin{I}",
+        f"tsky = csky{I} * vzb / vr if ps else cmin{I}",
+        f"tskyo = cmax{I} if ps else cmin{I}",
+        f"tgnd = -cgnd{I} * {vu} / vr if pg else cmin{I}",
+        f"tgndo = cmax{I} if pg else cmin{I}",
+        f"hsky = csky{I} * vzb / vr if ps else 0.0",
+        f"hgnd = -cgnd{I} * {vu} / vr if pg else 0.0",
+        f"thyb = alpha{I} * hsky + (1.0 - alpha{I}) * hgnd",
+        f"tadd1 = cmax{I} if (f0s - ce * vr) * vr > 0.0 else cmin{I}",
+        f"tadd0 = f0s / vr if f0s * vr > 0.0 else cmin{I}",
+        "tadd = tadd1 if lag else tadd0",
+        f"cmd = (tsky if code{I} == 0.0 else tskyo if code{I} == 1.0 else tgnd if code{I} == 2.0 "
+        f"else tgndo if code{I} == 3.0 else thyb if code{I} == 4.0 else tadd if code{I} == 5.0 "
+        f"else cmin{I})",
+        f"cmd = min(max(cmd, cmin{I}), cmax{I})",
+        "fdp = ce * vr if lag else cmd * vr",
+        f"dcp = (cmd - {clag}) / tau{I} if lag else 0.0",
+        f"fd = cmin{I} * vr + csky{I} * vzb if code{I} == 6.0 else fdp",
+        f"dc{I}_{t} = 0.0 if code{I} == 6.0 else dcp",
+    ]
+
+
+def _deriv(nst, nb, nse, R, stops, t, Q, V, j, out, semi=False, C=None):
     """Statements computing the accelerations ``a<m>_<t>`` of the stage state ``Q(m), V(m)``
     (the operations of kernel_multi._deriv, in its order); stage 1 keeps ``ft<I>``, ``d<I>``."""
     L = [f"z = {Q(nst)}", f"vz = {V(nst)}"]
@@ -126,11 +162,15 @@ def _deriv(nst, nb, nse, R, stops, t, Q, V, j, out):
             L.append(f"mx = mx + sy{s} * fs")
     for I in range(nst):
         L += body_point(f"lx{I}", f"ly{I}")
-        L += [f"d = zb - {Q(I)}", f"vr = vzb - {V(I)}", f"fd = a0{I} * vr + f0{I}"]
-        for r in range(R):
-            L += [f"qq = vr - rb{I}_{r}", f"tt = fd + rd{I}_{r} * qq", "fd = tt if qq > 0.0 else fd"]
-        L += [f"fsp = ks{I} * d",
-              f"ft = kt{I} * ({Q(I)} - yy{I}_{j}) + ct{I} * ({V(I)} - yv{I}_{j})",
+        L += [f"d = zb - {Q(I)}", f"vr = vzb - {V(I)}"]
+        if semi:
+            L += [f"fsp = ks{I} * d"] + _semi_force(I, t, V(I), C(I))
+        else:
+            L.append(f"fd = a0{I} * vr + f0{I}")
+            for r in range(R):
+                L += [f"qq = vr - rb{I}_{r}", f"tt = fd + rd{I}_{r} * qq", "fd = tt if qq > 0.0 else fd"]
+            L.append(f"fsp = ks{I} * d")
+        L += [f"ft = kt{I} * ({Q(I)} - yy{I}_{j}) + ct{I} * ({V(I)} - yv{I}_{j})",
               f"ft = cap{I} if ft > cap{I} else ft",
               "sp = fsp + fd",
               "fz = fz - fsp - fd"]
@@ -155,7 +195,7 @@ def _deriv(nst, nb, nse, R, stops, t, Q, V, j, out):
     return L
 
 
-def lane_body(nst, nb, nse, R, stops, W, record, ind):
+def lane_body(nst, nb, nse, R, stops, W, record, ind, semi=False):
     """The statements of one lane-step of lane ``i`` (inside ``for i in range(W)``)."""
     rw, _ = layout(nst, nb, nse, R)
     a = lambda n: f"wk[{rw[n] * W} + i]"   # noqa: E731
@@ -172,7 +212,8 @@ def lane_body(nst, nb, nse, R, stops, W, record, ind):
     for m in range(n):
         L += [f"q{m} = {a(row_q(m))}", f"v{m} = {a(row_v(m))}"]
     for I in range(nst):
-        for p in ("imu", "ks", "kt", "ct", "lx", "ly", "cap", "a0", "f0") + (
+        for p in ("imu", "ks", "kt", "ct", "lx", "ly", "cap") + (
+                ("code", "cmin", "cmax", "csky", "cgnd", "alpha", "tau", "c") if semi else ("a0", "f0")) + (
                 ("cb", "cr", "kst", "cst") if stops else ()) + (("w", "iw") if record else ()):
             if p in ("lx",) and nb < 2 or p in ("ly",) and nb < 3:
                 continue
@@ -186,7 +227,8 @@ def lane_body(nst, nb, nse, R, stops, W, record, ind):
             if p == "sx" and nb < 2 or p == "sy" and nb < 3:
                 continue
             L.append(f"{p}{s} = {a(f'se{s}_{p}')}")
-    L += _deriv(nst, nb, nse, R, stops, 1, lambda m: f"q{m}", lambda m: f"v{m}", 0, True)
+    L += _deriv(nst, nb, nse, R, stops, 1, lambda m: f"q{m}", lambda m: f"v{m}", 0, True, semi,
+                lambda I: f"c{I}")
     for s in range(nse):
         m = n0 + s
         L += [f"x = a{m}_1"]
@@ -224,12 +266,17 @@ def lane_body(nst, nb, nse, R, stops, W, record, ind):
         for m in range(n):
             L.append(f"q{m}_{t} = q{m} + {hh} * {src_v(m)}")
             L.append(f"v{m}_{t} = v{m} + {hh} * a{m}_{p}")
+        if semi:
+            L += [f"c{I}_{t} = c{I} + {hh} * dc{I}_{p}" for I in range(nst)]
         L += _deriv(nst, nb, nse, R, stops, t, lambda m, tt=t: f"q{m}_{tt}",
-                    lambda m, tt=t: f"v{m}_{tt}", j, False)
+                    lambda m, tt=t: f"v{m}_{tt}", j, False, semi, lambda I, tt=t: f"c{I}_{tt}")
     for m in range(n):
         L.append(f"{a(row_q(m))} = q{m} + sixth * (v{m} + 2.0 * (v{m}_2 + v{m}_3) + v{m}_4)")
     for m in range(n):
         L.append(f"{a(row_v(m))} = v{m} + sixth * (a{m}_1 + 2.0 * (a{m}_2 + a{m}_3) + a{m}_4)")
+    if semi:
+        for I in range(nst):
+            L.append(f"{a(f'st{I}_c')} = c{I} + sixth * (dc{I}_1 + 2.0 * (dc{I}_2 + dc{I}_3) + dc{I}_4)")
     return [ind + s for s in L]
 
 
@@ -248,24 +295,25 @@ def _acc_init(nst, nse):
 def _state_names(nst, nb, nse):
     n0 = nst + nb
     names = [(f"q{m}", f"i_q{m}") for m in range(n0)] + [(f"v{m}", f"i_v{m}") for m in range(n0)]
+    names += [(f"st{I}_c", f"st{I}_i_c") for I in range(nst)]
     for s in range(nse):
         for f in ["q", "v"] + [f"z{m}{c}" for m in range(S) for c in range(2)]:
             names.append((f"se{s}_{f}", f"se{s}_i_{f}"))
     return names
 
 
-def function(topo, R, stops, W) -> str:
+def function(topo, R, stops, W, semi=False) -> str:
     nst, nb, nse = TOPOLOGIES[topo]
     if nse is None:
         return _generic_function(topo, R, stops, W)
     rw, nrows = layout(nst, nb, nse, R)
     a = lambda n, i="i": f"wk[{rw[n] * W} + {i}]"   # noqa: E731
-    name = f"rk4m_{topo}_w{W}_r{R}_{'s' if stops else 'n'}"
+    name = f"rk4m_{topo}_w{W}_{'sa' if semi else f'r{R}'}_{'s' if stops else 'n'}"
     n0 = nst + nb
     L = ["@njit(cache=True, nogil=True, boundscheck=False, error_model='numpy')",
          f"def {name}(h, n_rec, y, yd, sos, work, start, k0, pre):",
-         f'    """{topo}: {nst} stations, {nb} body dofs, {nse} seats; {W} lanes, {R} ramps, '
-         f'{"with" if stops else "no"} stops."""',
+         f'    """{topo}: {nst} stations, {nb} body dofs, {nse} seats; {W} lanes, '
+         f'{"semi-active dampers" if semi else f"{R} ramps"}, {"with" if stops else "no"} stops."""',
          "    half = 0.5 * h",
          "    sixth = h / 6.0"]
     for m in range(S):
@@ -295,7 +343,7 @@ def function(topo, R, stops, W) -> str:
     L += ["            if K == n_pre:", f"                for i in range({W}):"]
     L += [f"                    {a(r)} = {v}" for r, v in _acc_init(nst, nse)]
     L += [f"            for i in range({W}):"]
-    L += lane_body(nst, nb, nse, R, stops, W, True, " " * 16)
+    L += lane_body(nst, nb, nse, R, stops, W, True, " " * 16, semi)
     qrows = [f"q{m}" for m in range(n0)] + [f"se{s}_q" for s in range(nse)]
     ok = " and ".join(f"abs({a(r)}) < 1e3" for r in qrows)
     fin = ok + "".join(f" and {a(f'se{s}_aw2')} == {a(f'se{s}_aw2')}" for s in range(nse))
@@ -585,7 +633,8 @@ def generate() -> str:
 
     out = [HEADER, f"WIDTHS = {WIDTHS!r}\nS = {S}\nRAMPS = {RAMPS!r}\nMAX_UNROLLED = {MAX_UNROLLED}\n",
            f"TOPOLOGIES = {TOPOLOGIES!r}\n",
-           f"ST_PARAMS = {ST_PARAMS!r}\nST_ACC = {ST_ACC!r}\nSE_PARAMS = {SE_PARAMS!r}\n"
+           f"ST_PARAMS = {ST_PARAMS!r}\nSA_PARAMS = {SA_PARAMS!r}\nST_ACC = {ST_ACC!r}\n"
+           f"SE_PARAMS = {SE_PARAMS!r}\n"
            f"SE_ACC = {SE_ACC!r}\n\n"]
     for fn in (seat_fields, fixed_rows, layout):
         out.append("\n" + inspect.getsource(fn) + "\n")
@@ -594,6 +643,9 @@ def generate() -> str:
             for R in RAMPS:
                 for stops in (False, True):
                     out.append("\n" + function(topo, R, stops, W))
+            if TOPOLOGIES[topo][2] is not None:      # semi-active: the unrolled variants
+                for stops in (False, True):
+                    out.append("\n" + function(topo, 0, stops, W, semi=True))
     return "".join(out)
 
 

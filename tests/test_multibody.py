@@ -587,7 +587,8 @@ def _lanes_case(name, n_seats, stops, dampers):
                            y_m=0.3 * (-1) ** i) for i in range(n_seats))
         spec = dataclasses.replace(spec, seats=seats if name == "full" else tuple(
             dataclasses.replace(s, y_m=0.0) for s in seats))
-    ms = [spec.build(d) if name.startswith("quarter") else spec.build(d, C_R) for d in dampers]
+    ms = [spec.build(d) if name.startswith("quarter") else spec.build(
+        d, d if semiactive.is_semiactive(d) else C_R) for d in dampers]
     W = len(ms)
     st = len(ms[0].stations)
     rows = [[0, 0, 1, 1] if name == "full" else [0, 1][:st]] * W
@@ -713,3 +714,23 @@ def test_generated_module_is_the_generators_output():
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     assert (root / "src" / "ridelab" / "_kernel_multi.py").read_text() == mod.generate()
+
+
+_SEMI_CASES = [("quarter-3dof", None, False), ("quarter-2dof", None, True), ("pitch-plane", 2, False),
+               ("pitch-plane", 1, True), ("full", 2, False), ("full", 0, True)]
+
+
+@pytest.mark.parametrize("name,n_seats,stops", _SEMI_CASES[:1])
+def test_generated_lanes_kernel_semiactive_is_bit_identical_to_the_reference(name, n_seats, stops):
+    # the seven laws (lag or not) on 11 lanes: the generated kernel computes every law and
+    # selects the lane's, the values of damper_force; equal bit for bit to the reference
+    # (itself equal to rk4_semiactive, above).  Every topology: pytest -m slow
+    laws = _LAWS if name.startswith("quarter") else [d for d in _LAWS if d.kind != "add"]
+    ref, fast = _lanes_case(name, n_seats, stops, (laws * 2)[:11])
+    _same(ref, fast)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,n_seats,stops", _SEMI_CASES[1:])
+def test_generated_lanes_kernel_semiactive_catalogue(name, n_seats, stops):
+    test_generated_lanes_kernel_semiactive_is_bit_identical_to_the_reference(name, n_seats, stops)

@@ -434,12 +434,12 @@ def simulate(models, y, yd, h, n_steps, n_run_in, *, rows, x0=None, z0=None, non
 MIN_LANES = 4
 
 
-def _variant(KX, model: str, nse: int, R_ref: int, S: int):
-    """Topology name and ramp count of the generated function for a batch, or None."""
+def _variant(KX, model: str, nse: int, R_ref: int, S: int, semi: bool = False):
+    """Topology name and ramp count (0: semi-active) of the generated function, or None."""
     if S != KX.S:
         return None
-    R = next((r for r in KX.RAMPS if r >= R_ref), None)
-    if R is None:
+    R = 0 if semi else next((r for r in KX.RAMPS if r >= R_ref), None)
+    if R is None or (semi and nse > KX.MAX_UNROLLED):
         return None
     if model == "quarter-3dof":
         topo = "q3"
@@ -456,9 +456,9 @@ def _run_lanes(prm, model, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf
     """Run the lanes that fit the generated SIMD kernel (:mod:`ridelab._kernel_multi`) in it.
 
     Lanes on the same road rows with the same last sample, recorded step count and stop
-    option, an even ``offset`` (whole steps), passive dampers (semi-active lanes run in the
-    reference kernel), at least :data:`MIN_LANES` of them (any number if ``force``), run in
-    chunks of ``W`` lanes in lockstep; the arrays of those lanes are
+    option, an even ``offset`` (whole steps), passive or semi-active dampers (semi-active
+    ones with at most ``MAX_UNROLLED`` seats), at least :data:`MIN_LANES` of them (any number
+    if ``force``), run in chunks of ``W`` lanes in lockstep; the arrays of those lanes are
     written in place (bit-identical to :func:`ridelab.kernel_multi.rk4_multi`, except the
     entries of a diverged lane other than its flag, and ``done``, which is the recorded
     step count).  Returns the mask of the lanes done.
@@ -469,10 +469,8 @@ def _run_lanes(prm, model, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf
     ran = np.zeros(Wn, dtype=bool)
     nst = rows.shape[1]
     nse = prm["pse"].shape[1]
-    var = _variant(KX, model, nse, prm["rb"].shape[2], sos.shape[0])
-    if var is None:
-        return ran
-    topo, R = var
+    variants = {flag: _variant(KX, model, nse, prm["rb"].shape[2], sos.shape[0], flag)
+                for flag in (False, True)}
     key = np.concatenate([rows, (offset + 2 * n_steps)[:, None], (n_steps - n_run_in)[:, None],
                           prm["stops"][:, None], (offset % 2)[:, None], prm["semi"][:, None]],
                          axis=1)
@@ -480,8 +478,10 @@ def _run_lanes(prm, model, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf
     inv = inv.ravel()
     for g in range(int(inv.max()) + 1):
         idx = np.flatnonzero(inv == g)
-        if offset[idx[0]] % 2 or prm["semi"][idx[0]] or (idx.size < MIN_LANES and not force):
+        var = variants[bool(prm["semi"][idx[0]])]
+        if var is None or offset[idx[0]] % 2 or (idx.size < MIN_LANES and not force):
             continue
+        topo, R = var
         _lanes_group(KX, topo, R, prm, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf,
                      acc_se, acc_st, done, fail, idx)
         ran[idx] = True
@@ -495,7 +495,8 @@ def _lanes_group(KX, topo, R, prm, h, n_run_in, n_steps, offset, rows, y, yd, so
 
     W = max(KX.WIDTHS)
     stops = bool(prm["stops"][lanes[0]])
-    fn = getattr(KX, f"rk4m_{topo}_w{W}_r{R}_{'s' if stops else 'n'}")
+    semi = bool(prm["semi"][lanes[0]])
+    fn = getattr(KX, f"rk4m_{topo}_w{W}_{'sa' if semi else f'r{R}'}_{'s' if stops else 'n'}")
     nst, nb, nse = rows.shape[1], prm["nb"], prm["pse"].shape[1]
     n0 = nst + nb
     n = n0 + nse
@@ -521,6 +522,12 @@ def _lanes_group(KX, topo, R, prm, h, n_run_in, n_steps, offset, rows, y, yd, so
             w[rw[f"st{I}_{name}"]] = pst[:, I, col]
         w[rw[f"st{I}_a0"]] = prm["s0"][src, I]
         w[rw[f"st{I}_f0"]] = prm["off"][src, I]
+        for name, col in (("code", semiactive.Q_LAW), ("cmin", semiactive.Q_CMIN),
+                          ("cmax", semiactive.Q_CMAX), ("csky", semiactive.Q_CSKY),
+                          ("cgnd", semiactive.Q_CGND), ("alpha", semiactive.Q_ALPHA),
+                          ("tau", semiactive.Q_TAU)):
+            w[rw[f"st{I}_{name}"]] = prm["sa"][src, I, col]
+        w[rw[f"st{I}_c"]] = w[rw[f"st{I}_i_c"]] = prm["cst"][src, I]
         for r in range(R):
             if r < R_ref:           # the reference's ramps, its zero padding included
                 w[rw[f"st{I}_rb{r}"]] = rb[:, I, r]
