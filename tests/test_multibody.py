@@ -734,3 +734,21 @@ def test_generated_lanes_kernel_semiactive_is_bit_identical_to_the_reference(nam
 @pytest.mark.parametrize("name,n_seats,stops", _SEMI_CASES[1:])
 def test_generated_lanes_kernel_semiactive_catalogue(name, n_seats, stops):
     test_generated_lanes_kernel_semiactive_is_bit_identical_to_the_reference(name, n_seats, stops)
+
+
+def test_sample_inputs_off_the_grid_equals_the_direct_sum():
+    # the rear row of a pitch plane starts (a + b) = 6 m behind, not a whole number of half
+    # steps: sampled by the FFT from phase-shifted waves, it equals eq. (5) summed directly
+    # (Waves.elevation / slope) to round-off: 1e-12 of the amplitude (512 terms, n eps)
+    m = _specs()["pitch-plane"].build(C_F, C_R)
+    w = RoadSpec(road_class="C").waves(1, 12.0)
+    from ridelab.road import fft_length
+    dx = fft_length(w.period, 12.0 * 1e-3 / 2)[1]       # the engine's FFT-fitted grid
+    h = 2 * dx / 12.0
+    k = 6.0 / dx
+    assert abs(k - round(k)) > 1e-3                      # the rear start is off the grid
+    y, yd = mb.sample_inputs(m, w, 3.3, h, 500, 12.0)
+    x = 3.3 - 6.0 + 12.0 * h / 2 * np.arange(1001)
+    scale = np.max(np.abs(y))
+    np.testing.assert_allclose(y[1], w.elevation(x), rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(yd[1], 12.0 * w.slope(x), rtol=0, atol=1e-12 * np.max(np.abs(yd)))

@@ -709,7 +709,10 @@ def sample_inputs(model: LumpedModel, waves, x_start: float, h: float, n_steps: 
     """Road rows of every wheel input of one track of sine waves, at half steps.
 
     Row ``i`` is the track sampled at ``x_start - input_offsets(model)[i] + j v h / 2``
-    (``j = 0 .. 2 n_steps``), by :meth:`ridelab.road.Waves.sample_into`.
+    (``j = 0 .. 2 n_steps``), by :meth:`ridelab.road.Waves.sample_into`; a row whose start is
+    off the sample grid (a wheelbase not a whole number of half steps) is sampled on the grid
+    from the same waves with their phases advanced by the fraction, so that the FFT
+    synthesis applies (equal to the direct sum to round-off).
 
     Parameters
     ----------
@@ -732,10 +735,24 @@ def sample_inputs(model: LumpedModel, waves, x_start: float, h: float, n_steps: 
     y, yd : ndarray, shape (n_inputs, 2 n_steps + 1)
         Elevation (m) and its rate (m/s).
     """
+    from .road import Waves
+
     count = 2 * int(n_steps) + 1
     off = input_offsets(model)
     y = np.empty((len(off), count))
     yd = np.empty((len(off), count))
+    dx = speed * h / 2
     for i, o in enumerate(off):
-        waves.sample_into(x_start - o, speed * h / 2, speed, y[i], yd[i])
+        x0 = x_start - o
+        j0f = x0 / dx
+        if abs(j0f - round(j0f)) <= 1e-9 * max(1.0, abs(j0f)) or not waves.fft_ready(dx):
+            waves.sample_into(x0, dx, speed, y[i], yd[i])
+            continue
+        # off the sample grid sample_into falls back to the direct sum, O(count N): the same
+        # sines with their phases advanced by the fraction, on the grid, by the FFT instead
+        J = math.floor(j0f)
+        frac = x0 - J * dx
+        shifted = Waves(waves.n, waves.amplitude, waves.phase + 2 * np.pi * waves.n * frac,
+                        waves.dn, waves.period)
+        shifted.sample_into(J * dx, dx, speed, y[i], yd[i])
     return y, yd
