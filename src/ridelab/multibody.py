@@ -346,7 +346,8 @@ def simulate(models, y, yd, h, n_steps, n_run_in, *, rows, x0=None, z0=None, non
         Seat weighting (default ``iso2631.digital_sos("Wk", 1 / h)``, the seed engine's).
     kernel : str
         ``"auto"`` (the fastest applicable), ``"reference"``
-        (:func:`ridelab.kernel_multi.rk4_multi`) or ``"lanes"`` (the generated SIMD
+        (:func:`ridelab.kernel_multi.rk4_multi`; :func:`~ridelab.kernel_multi.rk4_multi_semi`
+        for lanes with semi-active dampers) or ``"lanes"`` (the generated SIMD
         kernel, :mod:`ridelab._kernel_multi`; falls back to the reference where no variant
         applies).
 
@@ -408,20 +409,23 @@ def simulate(models, y, yd, h, n_steps, n_run_in, *, rows, x0=None, z0=None, non
     if kernel != "reference" and not history_every:
         todo = ~_run_lanes(prm, m0.model, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf,
                            acc_se, acc_st, done, fail, force=(kernel == "lanes"))
-    if todo.all():
-        KM.rk4_multi(h, nb, n_run_in, n_steps, offset, rows, y, yd, prm["pst"], prm["s0"],
-                     prm["off"], prm["rb"], prm["rd"], prm["pb"], prm["pse"], prm["stops"],
-                     prm["sa"], prm["semi"], prm["cst"], sos, u, zf, acc_se, acc_st, done, fail,
-                     hist, every)
-    elif todo.any():
-        r = np.flatnonzero(todo)
-        ur, zr, ar, tr, dr, fr = u[r], zf[r], acc_se[r], acc_st[r], done[r], fail[r]
-        cr = prm["cst"][r]
-        KM.rk4_multi(h, nb, n_run_in[r], n_steps[r], offset[r], rows[r], y, yd, prm["pst"][r],
-                     prm["s0"][r], prm["off"][r], prm["rb"][r], prm["rd"][r], prm["pb"][r],
-                     prm["pse"][r], prm["stops"][r], prm["sa"][r], prm["semi"][r], cr, sos, ur,
-                     zr, ar, tr, dr, fr, hist[r], every)
-        u[r], zf[r], acc_se[r], acc_st[r], done[r], fail[r] = ur, zr, ar, tr, dr, fr
+    for semi in (False, True):
+        r = np.flatnonzero(todo & ((prm["semi"] != 0) == semi))
+        if r.size == 0:
+            continue
+        whole = r.size == W
+        sel = (lambda a: a) if whole else (lambda a: a[r])
+        ur, zr, ar, tr, dr, fr, hr = (sel(a) for a in (u, zf, acc_se, acc_st, done, fail, hist))
+        common = (h, nb, sel(n_run_in), sel(n_steps), sel(offset), sel(rows), y, yd,
+                  sel(prm["pst"]), sel(prm["s0"]), sel(prm["off"]), sel(prm["rb"]), sel(prm["rd"]),
+                  sel(prm["pb"]), sel(prm["pse"]), sel(prm["stops"]))
+        if semi:      # a kernel of its own: the laws' branches would slow the passive lanes
+            KM.rk4_multi_semi(*common, sel(prm["sa"]), sel(prm["semi"]), sel(prm["cst"]), sos,
+                              ur, zr, ar, tr, dr, fr, hr, every)
+        else:
+            KM.rk4_multi(*common, sos, ur, zr, ar, tr, dr, fr, hr, every)
+        if not whole:
+            u[r], zf[r], acc_se[r], acc_st[r], done[r], fail[r], hist[r] = ur, zr, ar, tr, dr, fr, hr
     acc_st[:, :, KM.AT_OFF] *= h
     seat = {k: acc_se[:, :, i] for i, k in enumerate(SEAT_ACC)}
     station = {k: acc_st[:, :, i] for i, k in enumerate(STATION_ACC)}
