@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import semiactive
 from .models import LumpedModel
 from .vehicle import G
 
@@ -230,7 +231,9 @@ def pack(models, nonlinear=None) -> dict:
     Returns
     -------
     dict
-        ``pst, s0, off, rb, rd, pb, pse, stops`` and the body dof count ``nb``.
+        ``pst, s0, off, rb, rd, pb, pse, stops``, the semi-active laws ``sa``, flags ``semi``
+        and lag states ``cst`` (:func:`ridelab.kernel_multi.rk4_multi`) and the body dof
+        count ``nb``.
     """
     from . import kernel_multi as KM
 
@@ -248,11 +251,29 @@ def pack(models, nonlinear=None) -> dict:
     pb = np.ones((W, 3))
     pse = np.zeros((W, nse, KM.N_SE))
     stops = np.zeros(W, dtype=np.int64)
+    sa = np.zeros((W, nst, semiactive.N_Q))
+    semi = np.zeros(W, dtype=np.int64)
+    cst = np.zeros((W, nst))
     for l, (m, nl) in enumerate(zip(models, nonlinear)):
         if nl.stops and len(nl.stops) != nst:
             raise ValueError(f"nonlinear.stops: {len(nl.stops)} entries for {nst} stations")
         Wst = static_loads(m)
+        laws = [semiactive.is_semiactive(st.damper) for st in m.stations]
+        if any(laws) and not all(laws):
+            raise ValueError("multibody.simulate: a lane's dampers must be all semi-active or "
+                             "all passive")
         for i, st in enumerate(m.stations):
+            if laws[i]:
+                q = semiactive.law_array([st.damper])[0]
+                if int(q[semiactive.Q_LAW]) == semiactive.ADD and nst > 1:
+                    raise ValueError(f"damper {st.damper.name}: type 'add' (acceleration-driven) "
+                                     "needs a one-station model (quarter-3dof or quarter-2dof)")
+                for k in (semiactive.Q_CMIN, semiactive.Q_CMAX, semiactive.Q_CSKY,
+                          semiactive.Q_CGND):
+                    q[k] *= st.share
+                sa[l, i] = q
+                cst[l, i] = q[semiactive.Q_CMIN]     # the lag state starts at c_min
+                semi[l] = 1
             a, b, d, o = st.damper.ramps()
             sh = float(st.share)
             s0[l, i], off[l, i] = sh * a, sh * o
@@ -275,7 +296,8 @@ def pack(models, nonlinear=None) -> dict:
         pb[l, :nb] = [1.0 / x for x in m.body.masses()]
         for s, seat in enumerate(m.seats):
             pse[l, s] = (1.0 / seat.m_d, seat.k_d, seat.c_d, seat.x_m, seat.y_m)
-    return dict(nb=nb, pst=pst, s0=s0, off=off, rb=rb, rd=rd, pb=pb, pse=pse, stops=stops)
+    return dict(nb=nb, pst=pst, s0=s0, off=off, rb=rb, rd=rd, pb=pb, pse=pse, stops=stops, sa=sa,
+                semi=semi, cst=cst)
 
 
 def _lane_ints(x, W, name):
@@ -294,7 +316,10 @@ def simulate(models, y, yd, h, n_steps, n_run_in, *, rows, x0=None, z0=None, non
     models : list of LumpedModel
         One per lane, all of the same model kind, station and seat count (parameters and
         per-station damper laws may differ; a station's law is its
-        :class:`ridelab.damper.PiecewiseLinearDamper` times ``Station.share``).
+        :class:`ridelab.damper.PiecewiseLinearDamper` times ``Station.share``, or a
+        :class:`ridelab.semiactive.SemiActiveDamper` whose coefficients are scaled by the
+        share, with the body's velocity at the station as its "sprung" velocity; ``"add"``
+        on one-station models only; a lane's dampers all passive or all semi-active).
     y, yd : ndarray, shape (n_rows, >= offset + 2 n_steps + 1)
         Road elevation (m) and its time derivative (m/s) at half steps (column ``2k``
         at ``t_k``, ``2k+1`` at ``t_k + h/2``), one row per wheel input, each sampled at
@@ -321,7 +346,8 @@ def simulate(models, y, yd, h, n_steps, n_run_in, *, rows, x0=None, z0=None, non
         Seat weighting (default ``iso2631.digital_sos("Wk", 1 / h)``, the seed engine's).
     kernel : str
         ``"auto"`` (the fastest applicable), ``"reference"``
-        (:func:`ridelab.kernel_multi.rk4_multi`) or ``"lanes"`` (the generated SIMD
+        (:func:`ridelab.kernel_multi.rk4_multi`; :func:`~ridelab.kernel_multi.rk4_multi_semi`
+        for lanes with semi-active dampers) or ``"lanes"`` (the generated SIMD
         kernel, :mod:`ridelab._kernel_multi`; falls back to the reference where no variant
         applies).
 
@@ -383,17 +409,23 @@ def simulate(models, y, yd, h, n_steps, n_run_in, *, rows, x0=None, z0=None, non
     if kernel != "reference" and not history_every:
         todo = ~_run_lanes(prm, m0.model, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf,
                            acc_se, acc_st, done, fail, force=(kernel == "lanes"))
-    if todo.all():
-        KM.rk4_multi(h, nb, n_run_in, n_steps, offset, rows, y, yd, prm["pst"], prm["s0"],
-                     prm["off"], prm["rb"], prm["rd"], prm["pb"], prm["pse"], prm["stops"], sos,
-                     u, zf, acc_se, acc_st, done, fail, hist, every)
-    elif todo.any():
-        r = np.flatnonzero(todo)
-        ur, zr, ar, tr, dr, fr = u[r], zf[r], acc_se[r], acc_st[r], done[r], fail[r]
-        KM.rk4_multi(h, nb, n_run_in[r], n_steps[r], offset[r], rows[r], y, yd, prm["pst"][r],
-                     prm["s0"][r], prm["off"][r], prm["rb"][r], prm["rd"][r], prm["pb"][r],
-                     prm["pse"][r], prm["stops"][r], sos, ur, zr, ar, tr, dr, fr, hist[r], every)
-        u[r], zf[r], acc_se[r], acc_st[r], done[r], fail[r] = ur, zr, ar, tr, dr, fr
+    for semi in (False, True):
+        r = np.flatnonzero(todo & ((prm["semi"] != 0) == semi))
+        if r.size == 0:
+            continue
+        whole = r.size == W
+        sel = (lambda a: a) if whole else (lambda a: a[r])
+        ur, zr, ar, tr, dr, fr, hr = (sel(a) for a in (u, zf, acc_se, acc_st, done, fail, hist))
+        common = (h, nb, sel(n_run_in), sel(n_steps), sel(offset), sel(rows), y, yd,
+                  sel(prm["pst"]), sel(prm["s0"]), sel(prm["off"]), sel(prm["rb"]), sel(prm["rd"]),
+                  sel(prm["pb"]), sel(prm["pse"]), sel(prm["stops"]))
+        if semi:      # a kernel of its own: the laws' branches would slow the passive lanes
+            KM.rk4_multi_semi(*common, sel(prm["sa"]), sel(prm["semi"]), sel(prm["cst"]), sos,
+                              ur, zr, ar, tr, dr, fr, hr, every)
+        else:
+            KM.rk4_multi(*common, sos, ur, zr, ar, tr, dr, fr, hr, every)
+        if not whole:
+            u[r], zf[r], acc_se[r], acc_st[r], done[r], fail[r], hist[r] = ur, zr, ar, tr, dr, fr, hr
     acc_st[:, :, KM.AT_OFF] *= h
     seat = {k: acc_se[:, :, i] for i, k in enumerate(SEAT_ACC)}
     station = {k: acc_st[:, :, i] for i, k in enumerate(STATION_ACC)}
@@ -406,12 +438,12 @@ def simulate(models, y, yd, h, n_steps, n_run_in, *, rows, x0=None, z0=None, non
 MIN_LANES = 4
 
 
-def _variant(KX, model: str, nse: int, R_ref: int, S: int):
-    """Topology name and ramp count of the generated function for a batch, or None."""
+def _variant(KX, model: str, nse: int, R_ref: int, S: int, semi: bool = False):
+    """Topology name and ramp count (0: semi-active) of the generated function, or None."""
     if S != KX.S:
         return None
-    R = next((r for r in KX.RAMPS if r >= R_ref), None)
-    if R is None:
+    R = 0 if semi else next((r for r in KX.RAMPS if r >= R_ref), None)
+    if R is None or (semi and nse > KX.MAX_UNROLLED):
         return None
     if model == "quarter-3dof":
         topo = "q3"
@@ -428,7 +460,8 @@ def _run_lanes(prm, model, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf
     """Run the lanes that fit the generated SIMD kernel (:mod:`ridelab._kernel_multi`) in it.
 
     Lanes on the same road rows with the same last sample, recorded step count and stop
-    option, an even ``offset`` (whole steps), at least :data:`MIN_LANES` of them (any number
+    option, an even ``offset`` (whole steps), passive or semi-active dampers (semi-active
+    ones with at most ``MAX_UNROLLED`` seats), at least :data:`MIN_LANES` of them (any number
     if ``force``), run in chunks of ``W`` lanes in lockstep; the arrays of those lanes are
     written in place (bit-identical to :func:`ridelab.kernel_multi.rk4_multi`, except the
     entries of a diverged lane other than its flag, and ``done``, which is the recorded
@@ -440,18 +473,19 @@ def _run_lanes(prm, model, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf
     ran = np.zeros(Wn, dtype=bool)
     nst = rows.shape[1]
     nse = prm["pse"].shape[1]
-    var = _variant(KX, model, nse, prm["rb"].shape[2], sos.shape[0])
-    if var is None:
-        return ran
-    topo, R = var
+    variants = {flag: _variant(KX, model, nse, prm["rb"].shape[2], sos.shape[0], flag)
+                for flag in (False, True)}
     key = np.concatenate([rows, (offset + 2 * n_steps)[:, None], (n_steps - n_run_in)[:, None],
-                          prm["stops"][:, None], (offset % 2)[:, None]], axis=1)
+                          prm["stops"][:, None], (offset % 2)[:, None], prm["semi"][:, None]],
+                         axis=1)
     _, inv = np.unique(key, axis=0, return_inverse=True)
     inv = inv.ravel()
     for g in range(int(inv.max()) + 1):
         idx = np.flatnonzero(inv == g)
-        if offset[idx[0]] % 2 or (idx.size < MIN_LANES and not force):
+        var = variants[bool(prm["semi"][idx[0]])]
+        if var is None or offset[idx[0]] % 2 or (idx.size < MIN_LANES and not force):
             continue
+        topo, R = var
         _lanes_group(KX, topo, R, prm, h, n_run_in, n_steps, offset, rows, y, yd, sos, u, zf,
                      acc_se, acc_st, done, fail, idx)
         ran[idx] = True
@@ -465,7 +499,8 @@ def _lanes_group(KX, topo, R, prm, h, n_run_in, n_steps, offset, rows, y, yd, so
 
     W = max(KX.WIDTHS)
     stops = bool(prm["stops"][lanes[0]])
-    fn = getattr(KX, f"rk4m_{topo}_w{W}_r{R}_{'s' if stops else 'n'}")
+    semi = bool(prm["semi"][lanes[0]])
+    fn = getattr(KX, f"rk4m_{topo}_w{W}_{'sa' if semi else f'r{R}'}_{'s' if stops else 'n'}")
     nst, nb, nse = rows.shape[1], prm["nb"], prm["pse"].shape[1]
     n0 = nst + nb
     n = n0 + nse
@@ -491,6 +526,12 @@ def _lanes_group(KX, topo, R, prm, h, n_run_in, n_steps, offset, rows, y, yd, so
             w[rw[f"st{I}_{name}"]] = pst[:, I, col]
         w[rw[f"st{I}_a0"]] = prm["s0"][src, I]
         w[rw[f"st{I}_f0"]] = prm["off"][src, I]
+        for name, col in (("code", semiactive.Q_LAW), ("cmin", semiactive.Q_CMIN),
+                          ("cmax", semiactive.Q_CMAX), ("csky", semiactive.Q_CSKY),
+                          ("cgnd", semiactive.Q_CGND), ("alpha", semiactive.Q_ALPHA),
+                          ("tau", semiactive.Q_TAU)):
+            w[rw[f"st{I}_{name}"]] = prm["sa"][src, I, col]
+        w[rw[f"st{I}_c"]] = w[rw[f"st{I}_i_c"]] = prm["cst"][src, I]
         for r in range(R):
             if r < R_ref:           # the reference's ramps, its zero padding included
                 w[rw[f"st{I}_rb{r}"]] = rb[:, I, r]
@@ -672,7 +713,10 @@ def sample_inputs(model: LumpedModel, waves, x_start: float, h: float, n_steps: 
     """Road rows of every wheel input of one track of sine waves, at half steps.
 
     Row ``i`` is the track sampled at ``x_start - input_offsets(model)[i] + j v h / 2``
-    (``j = 0 .. 2 n_steps``), by :meth:`ridelab.road.Waves.sample_into`.
+    (``j = 0 .. 2 n_steps``), by :meth:`ridelab.road.Waves.sample_into`; a row whose start is
+    off the sample grid (a wheelbase not a whole number of half steps) is sampled on the grid
+    from the same waves with their phases advanced by the fraction, so that the FFT
+    synthesis applies (equal to the direct sum to round-off).
 
     Parameters
     ----------
@@ -695,10 +739,24 @@ def sample_inputs(model: LumpedModel, waves, x_start: float, h: float, n_steps: 
     y, yd : ndarray, shape (n_inputs, 2 n_steps + 1)
         Elevation (m) and its rate (m/s).
     """
+    from .road import Waves
+
     count = 2 * int(n_steps) + 1
     off = input_offsets(model)
     y = np.empty((len(off), count))
     yd = np.empty((len(off), count))
+    dx = speed * h / 2
     for i, o in enumerate(off):
-        waves.sample_into(x_start - o, speed * h / 2, speed, y[i], yd[i])
+        x0 = x_start - o
+        j0f = x0 / dx
+        if abs(j0f - round(j0f)) <= 1e-9 * max(1.0, abs(j0f)) or not waves.fft_ready(dx):
+            waves.sample_into(x0, dx, speed, y[i], yd[i])
+            continue
+        # off the sample grid sample_into falls back to the direct sum, O(count N): the same
+        # sines with their phases advanced by the fraction, on the grid, by the FFT instead
+        J = math.floor(j0f)
+        frac = x0 - J * dx
+        shifted = Waves(waves.n, waves.amplitude, waves.phase + 2 * np.pi * waves.n * frac,
+                        waves.dn, waves.period)
+        shifted.sample_into(J * dx, dx, speed, y[i], yd[i])
     return y, yd
