@@ -298,7 +298,7 @@ def test_study_file_types_round_trip():
     ("tau_s = 0.01", "tau_s = 2.0", "damper 'sky'.tau_s = 2.0: must be from 0 to 1 s"),
     ("c_sky = 20000.0", "c_sky = 2e4\nalpha = 0.5", "damper[1]: unknown key 'alpha'"),
     ("tau_s = 0.01", 'law = "fast"', "damper 'sky'.law = 'fast': must be 'continuous' or 'on-off'"),
-    ("c_min = 2000.0\n", "", "damper 'sky'.c_min = None: must be"),
+    ("c_min = 2000.0\n", "", "damper 'sky'.c_min: missing (a number from"),
 ])
 def test_bad_semiactive_values_are_one_line(old, new, message):
     assert old in SKY

@@ -750,6 +750,9 @@ def _num(t: dict, key: str, where: str, default=None) -> float:
 
 
 def _ranged(t: dict, key: str, field_: str, where: str, default=None) -> float:
+    if key not in t and default is None:      # a required number left out: say so
+        r = schema.RANGES[field_]
+        raise StudyError(f"{where}.{key}: missing (a number {r.text()}: {r.why})")
     return check(field_, t.get(key, default), f"{where}.{key}")
 
 

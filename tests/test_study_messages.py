@@ -1,0 +1,17 @@
+"""Refusals of study files read as a user needs them: a required key left out is "missing"."""
+import pytest
+
+from ridelab.study import StudyError, parse_study
+
+TWO_STAGE = {"type": "two-stage", "name": "ts", "c_s0": 1e4, "beta": 2.3, "alpha_c": -0.2,
+             "alpha_r": 0.1, "gamma_c": 0.5, "gamma_r": 0.25}
+
+
+@pytest.mark.parametrize("key", ["c_s0", "beta", "alpha_c", "gamma_r"])
+def test_a_missing_damper_number_is_named_missing_not_none(key):
+    d = {k: v for k, v in TWO_STAGE.items() if k != key}
+    with pytest.raises(StudyError) as e:
+        parse_study({"damper": [d]}, None)
+    msg = str(e.value)
+    assert msg.startswith(f"damper 'ts'.{key}: missing (a number from "), msg
+    assert "None" not in msg and "\n" not in msg
