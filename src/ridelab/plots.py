@@ -71,7 +71,8 @@ def render_study_figures(study) -> dict[str, bytes]:
     dict
         ``{DAMPER_FILE: bytes, ROAD_FILE: bytes}``, as :func:`write_figures` takes them.
     """
-    return {DAMPER_FILE: _png(damper_figure(study.dampers)),
+    return {DAMPER_FILE: _png(damper_figure(study.dampers,
+                                            rears=getattr(study, "rear_dampers", ()))),
             ROAD_FILE: _png(road_figure(study.road, study.seeds[0]))}
 
 
@@ -230,22 +231,34 @@ def shared_study_figures(results) -> list[str]:
     return out
 
 
-def damper_figure(dampers, v_max: float = 0.6):
+def damper_figure(dampers, v_max: float = 0.6, rears=()):
     """Force against relative velocity for each damper (Figure 2 of the seed paper).
 
     Parameters
     ----------
     dampers : sequence of PiecewiseLinearDamper
-        The dampers.
+        The dampers (the front axle's law of a damper given per axle).
     v_max : float
         Half-width of the velocity axis, m/s.
+    rears : sequence, optional
+        Aligned with ``dampers`` (``Study.rear_dampers``): the rear axle's law of a damper
+        given per axle, drawn dashed beside its front law, or None; empty: one law each.
     """
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
     v = np.linspace(-v_max, v_max, 601)
-    many = len(dampers) > MAX_LINES
-    labels = [f"{d.name} ({d.kind})" for d in dampers]
-    for k, (d, label) in enumerate(zip(dampers, labels)):
+    rears = list(rears) if rears else [None] * len(dampers)
+    curves = []                          # (law, label, rear?) in drawing order
+    for d, r in zip(dampers, rears):
+        if r is None:
+            curves.append((d, f"{d.name} ({d.kind})", False))
+        else:                            # per axle (issue 13): both laws, the rear dashed
+            curves += [(d, f"{d.name} front ({d.kind})", False),
+                       (r, f"{d.name} rear ({r.kind})", True)]
+    many = len(curves) > MAX_LINES
+    labels = [c[1] for c in curves]
+    colour = None
+    for k, (d, label, is_rear) in enumerate(curves):
         if d.kind in semiactive.KINDS:    # a control law: the range its valve reaches
             if d.kind == "active-skyhook":
                 ax.plot(v, d.c_min * v / 1e3, ":", label=f"{d.name} (active: c_min v + c_sky v_s)")
@@ -255,7 +268,10 @@ def damper_figure(dampers, v_max: float = 0.6):
             continue
         style = {} if not many else ({"color": "k", "lw": 2.0, "zorder": 3} if k == 0 else
                                       {"lw": 0.8, "alpha": 0.6})
-        ax.plot(v, d.force(v) / 1e3, label=label, **style)
+        if is_rear:                      # the rear law in its front law's colour, dashed
+            style = {**style, "color": colour, "ls": "--"}
+        (line,) = ax.plot(v, d.force(v) / 1e3, label=label, **style)
+        colour = line.get_color()
         if d.breakpoints:
             b = np.array(d.breakpoints)
             b = b[np.abs(b) <= v_max]
@@ -269,7 +285,7 @@ def damper_figure(dampers, v_max: float = 0.6):
     # every label inside the figure: a few short ones in the axes, longer ones (design-grid
     # names) below them; more than MAX_LINES curves get a note instead of a legend
     if many:
-        ax.text(0.02, 0.98, f"{len(dampers)} dampers; black: {dampers[0].name} (the reference);"
+        ax.text(0.02, 0.98, f"{len(curves)} damper laws; black: {labels[0]} (the reference);"
                 "\nthe others' parameters: the dampers table", transform=ax.transAxes,
                 ha="left", va="top", fontsize=7, parse_math=False,
                 bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})

@@ -319,7 +319,8 @@ class _Report:
     def damper_png(self) -> bytes:
         from .. import plots
 
-        return self._std_figure(plots.DAMPER_FILE, lambda: plots.damper_figure(self.study.dampers))
+        return self._std_figure(plots.DAMPER_FILE, lambda: plots.damper_figure(
+            self.study.dampers, rears=getattr(self.study, "rear_dampers", ())))
 
     def road_png(self) -> bytes:
         from .. import plots
@@ -712,15 +713,20 @@ class _Report:
         out.append("<h3>Dampers</h3>")
         rows = []
         run_in = self._run_in()
-        for k, d in enumerate(s.dampers):
-            if d.kind == "table":
-                par = "curve file " + _e(d.params.get("source", ""))
-            else:
-                par = ", ".join(f"{_e(p)} = {_g(x, 8)} {_dunit(p)}".removesuffix(" -")
-                                for p, x in d.params.items() if isinstance(x, (int, float)))
-            rows.append([_e(d.name) + (" (reference)" if k == 0 else ""), _e(d.kind), par,
-                         _g(d.c_equivalent, 6), _g(d.min_slope, 6), _g(d.max_slope, 6),
-                         run_in.get(d.name, "n/a")])
+        rears = list(getattr(s, "rear_dampers", ()) or [None] * len(s.dampers))
+        for k, (front, rear) in enumerate(zip(s.dampers, rears)):
+            # a damper given per axle (issue 13): one row per axle, each its own law
+            laws = [(front, "")] if rear is None else [(front, ", front axle"),
+                                                       (rear, ", rear axle")]
+            for d, axle in laws:
+                if d.kind == "table":
+                    par = "curve file " + _e(d.params.get("source", ""))
+                else:
+                    par = ", ".join(f"{_e(p)} = {_g(x, 8)} {_dunit(p)}".removesuffix(" -")
+                                    for p, x in d.params.items() if isinstance(x, (int, float)))
+                rows.append([_e(front.name) + (" (reference)" if k == 0 else "") + axle,
+                             _e(d.kind), par, _g(d.c_equivalent, 6), _g(d.min_slope, 6),
+                             _g(d.max_slope, 6), run_in.get(front.name, "n/a")])
         out.append(_fold(_table(["damper", "type", "parameters",
                                  "c<sub>s0</sub> equivalent [N·s/m]", "smallest slope [N·s/m]",
                                  "largest slope [N·s/m]", "run-in [s]"], rows, left=3,
