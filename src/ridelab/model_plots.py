@@ -200,11 +200,20 @@ def modes_figure(model):
     fig, axes = plt.subplots(len(modes), 1, figsize=(6.4, 1.9 * len(modes) + 0.6), sharex=True,
                              squeeze=False)
     n_st = len(model.stations)
+    # a body that rolls: its sides too, at the widest wheel station (the centre line of a
+    # roll mode hardly moves, so the span's largest displacement is at a side)
+    y_side = max(abs(st.y_m) for st in model.stations) if "roll" in model.body.dofs else 0.0
     for ax, (f, phi, label) in zip(axes[:, 0], modes):
         zb = np.array([model.body_row(xi, 0.0) @ phi for xi in x])
-        scale = float(np.max(np.abs(zb))) or 1.0          # the body's largest displacement = 1
-        zb, phi = zb / scale, phi / scale
+        sides = [np.array([model.body_row(xi, y) @ phi for xi in x]) for y in (y_side, -y_side)]
+        scale = float(max(np.max(np.abs(z)) for z in [zb] + sides)) or 1.0
+        zb, phi = zb / scale, phi / scale           # the body's largest displacement = 1
         ax.plot(x, zb, "k-", lw=1.5, label="body (centre line)")
+        if y_side:
+            for z, side, ls in zip(sides, ("left", "right"), ("--", ":")):
+                ax.plot(x, z / scale, "k", ls=ls, lw=0.9,
+                        label=f"body, {side} side (y = {'+' if side == 'left' else '-'}"
+                              f"{y_side:.2f} m)")
         ax.axhline(0, color="0.7", lw=0.6)
         for i, st in enumerate(model.stations):
             ax.plot(st.x_m, phi[i], "s", color="C0", ms=5,
