@@ -741,10 +741,17 @@ class _Report:
         out.append("<h3>Road</h3>")
         out.append(self._road_table())
         if self._shared_figures(plots.ROAD_FILE):
-            out.append('<div class="figs">' + _figure(
-                self.road_png(), "road profile sample and its PSD",
-                f"A sample of the road (seed {s.seeds[0]}) and its PSD against the ISO 8608 "
-                "class lines.") + "</div>")
+            if hasattr(s.road, "events"):   # ridelab.events.EventRoad: no PSD is drawn
+                base = ("a flat road" if s.road.base is None else "the measured profile"
+                        if s.road.measured else f"the random road of seed {s.seeds[0]}")
+                alt, cap = "road events", (
+                    f"The road: its events on {base} (shaded), and each event close up as "
+                    "the wheel takes it.")
+            else:
+                alt, cap = "road profile sample and its PSD", (
+                    f"A sample of the road (seed {s.seeds[0]}) and its PSD against the "
+                    "ISO 8608 class lines.")
+            out.append('<div class="figs">' + _figure(self.road_png(), alt, cap) + "</div>")
 
         out.append("<h3>Speeds, temporal band and solver step</h3>")
         out.append(self._solver_table())

@@ -1,0 +1,38 @@
+"""The report of an event study describes the road figure it shows.
+
+Found by the new-user trial: below the events' figure (the road and each event close up,
+no spectrum) the caption read "A sample of the road (seed 1) and its PSD against the
+ISO 8608 class lines", the random road's caption.
+"""
+import re
+import tomllib
+
+from ridelab import run_study
+from ridelab.report import build_report
+from ridelab.study import parse_study
+
+EVENTS = """
+[road]
+random = false
+[[road.event]]
+type = "round-top"
+at_m = 20.0
+length_m = 3.7
+height_m = 0.075
+[[damper]]
+name = "linear"
+type = "linear"
+c_s0 = 6000.0
+[speeds]
+list_kmh = [20]
+"""
+
+
+def test_event_road_caption_names_the_events_not_a_psd():
+    res = run_study(parse_study(tomllib.loads(EVENTS), None))
+    html = build_report(res)
+    i = html.index("<h3>Road</h3>")
+    section = html[i:html.index("<h3>", i + 10)]
+    caption = " ".join(re.sub(r"<[^>]+>", " ", section[section.rindex("<img"):]).split())
+    assert "PSD" not in caption and "ISO 8608" not in caption, caption
+    assert "events on a flat road" in caption, caption
