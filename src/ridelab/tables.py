@@ -30,8 +30,8 @@ MAX_ROWS = 2_000_000
 MAX_TEXT_BYTES = 16 << 20
 
 
-def read_table(path, max_rows: int = MAX_ROWS,
-               max_bytes: int = MAX_TABLE_BYTES) -> tuple[list[str], np.ndarray]:
+def read_table(path, max_rows: int = MAX_ROWS, max_bytes: int = MAX_TABLE_BYTES,
+               select: dict | None = None) -> tuple[list[str], np.ndarray]:
     """Read a table with a header row of column names and numeric rows.
 
     The file is checked before it is read (a regular file of at most
@@ -48,11 +48,16 @@ def read_table(path, max_rows: int = MAX_ROWS,
         Largest number of data rows.
     max_bytes : int, default :data:`MAX_TABLE_BYTES`
         Largest file size, bytes.
+    select : dict, optional
+        ``{column: value}``: keep only the rows whose cell in each of these columns
+        equals the value (as numbers where both are numbers, else as text), and leave
+        these columns out of the result; they may hold text (a ``crossings.csv``'s
+        ``damper``).  A file with no such row is refused.
 
     Returns
     -------
     names : list of str
-        Column names, stripped.
+        Column names, stripped (without the ``select`` columns).
     data : ndarray, shape (rows, columns)
         The values, float.
 
@@ -65,10 +70,18 @@ def read_table(path, max_rows: int = MAX_ROWS,
     """
     path = pathlib.Path(path)
     with _open_text(path, "table file", max_bytes) as fh:
-        return _parse_table(path, fh, max_rows)
+        return _parse_table(path, fh, max_rows, select or {})
 
 
-def _parse_table(path, fh, max_rows: int):
+def _same_cell(cell: str, value) -> bool:
+    """Whether a table cell equals a selected value: as numbers where both are, else as text."""
+    text = str(value).strip()
+    if _is_number(cell) and _is_number(text):
+        return float(cell) == float(text)
+    return cell == text
+
+
+def _parse_table(path, fh, max_rows: int, select: dict):
     lines = ((i + 1, ln) for i, ln in enumerate(fh)
              if ln.strip() and not ln.lstrip().startswith("#"))
     try:
@@ -96,18 +109,29 @@ def _parse_table(path, fh, max_rows: int):
                 raise ValueError(f"{path}, line {lineno0}: column {n!r} appears twice in the "
                                  "header (each column needs its own name)")
             seen.add(n)
+    for k in select:
+        if k not in names:
+            raise ValueError(f"{path}: no column {k!r} to select rows by (columns: "
+                             f"{', '.join(names)})")
+    where = [(names.index(k), v) for k, v in select.items()]
+    kept = [i for i, n in enumerate(names) if n not in select]
     values = array.array("d")
-    n_rows = 0
+    n_rows = n_read = 0
     for lineno, line in body:
-        n_rows += 1
-        if n_rows > max_rows:
+        n_read += 1
+        if n_read > max_rows:
             raise ValueError(f"{path}: more than {max_rows} data rows (line {lineno}): "
                              f"at most {max_rows} are read")
         cells = split(line.rstrip("\r\n"))
         if len(cells) != len(names):
             raise ValueError(
                 f"{path}, line {lineno}: {len(cells)} values, the header has {len(names)} columns")
-        for name, cell in zip(names, cells):
+        if where:
+            if not all(_same_cell(cells[i], v) for i, v in where):
+                continue
+            cells = [cells[i] for i in kept]
+        n_rows += 1
+        for name, cell in zip([names[i] for i in kept], cells):
             try:
                 x = float(cell)
             except ValueError:
@@ -118,7 +142,11 @@ def _parse_table(path, fh, max_rows: int):
                     f"{path}, line {lineno}, column {name!r}: {cell!r} is not a finite number")
             values.append(x)
     if not n_rows:
+        if where and n_read:
+            raise ValueError(f"{path}: no row with " + ", ".join(
+                f"{k} = {v}" for k, v in select.items()))
         raise ValueError(f"{path}: header but no data rows")
+    names = [names[i] for i in kept]
     return names, np.frombuffer(values, dtype=float).reshape(n_rows, len(names)).copy()
 
 

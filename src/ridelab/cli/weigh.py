@@ -3,7 +3,9 @@
 The file is a CSV or whitespace table (see :func:`ridelab.tables.read_table`).
 The sampling rate is ``--fs`` or follows from a time column (named ``t``,
 ``time`` or ``time...``, in s; steps uniform within 5 %).  Every other column
-(or those chosen by ``--column``) is an acceleration in m/s^2.  Default
+(or those chosen by ``--column``) is an acceleration in m/s^2; ``--select
+COLUMN=VALUE`` keeps the rows of one signal of a stacked table (one crossing of a
+run's ``crossings.csv``).  Default
 weighting per column: Wd for a column named like an x or y axis (``x``,
 ``ay``, ``acc_y``...), Wk otherwise (seated comfort, ISO 2631-1 8.2.2);
 ``--weighting`` gives one weighting for all columns or a comma list, one per
@@ -110,6 +112,10 @@ def _clean(x):
                    "Wk otherwise].")
 @click.option("--column", "columns", metavar="NAME", multiple=True,
               help="Column to evaluate (repeatable) [default: all but the time column].")
+@click.option("--select", "selects", metavar="COLUMN=VALUE", multiple=True,
+              help="Keep only the rows with this value in COLUMN, which is then not weighed "
+                   "(repeatable): one crossing of a run's crossings.csv is --select "
+                   "damper=NAME --select speed_kmh=V --select seed=N.")
 @click.option("--multipliers", default="comfort", metavar="comfort|health", show_default=True,
               help="Axis multipliers k for the vector sum a_v (ISO 2631-1 8.2.3 / 7.2.2).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
@@ -119,7 +125,7 @@ def _clean(x):
 @click.option("--prewarp", is_flag=True,
               help="Pre-warp each stage of the digital filters [default: the plain bilinear "
                    "transform, as the simulation engine weights its DVA].")
-def weigh(file, fs_text, weighting, columns, multipliers, as_json, plot_path, prewarp):
+def weigh(file, fs_text, weighting, columns, selects, multipliers, as_json, plot_path, prewarp):
     """ISO 2631-1 evaluation of the acceleration columns of FILE (m/s^2).
 
     Prints a_w, VDV, MTVV (tau = 1 s), crest factor and the Annex C comfort
@@ -131,10 +137,19 @@ def weigh(file, fs_text, weighting, columns, multipliers, as_json, plot_path, pr
     fs = _parse_fs(fs_text)
     if multipliers not in iso2631.MULTIPLIERS:
         fail(f"--multipliers {multipliers!r}: must be one of {', '.join(iso2631.MULTIPLIERS)}")
+    select = {}
+    for item in selects:
+        name, eq, value = item.partition("=")
+        if not eq or not name.strip() or not value.strip():
+            fail(f"--select {item!r}: must be COLUMN=VALUE (e.g. speed_kmh=20)")
+        select[name.strip()] = value.strip()
     try:
-        names, data = tables.read_table(file)
+        names, data = tables.read_table(file, select=select)
     except ValueError as e:
-        fail(str(e))
+        hint = ("; a table of several signals (a run's crossings.csv: one crossing per damper, "
+                "speed and seed) is weighed one at a time with --select COLUMN=VALUE"
+                if "is not a number" in str(e) and not select else "")
+        fail(str(e) + hint)
     time_cols = [n for n in names if _is_time(n)]
     if columns:
         for c in columns:
