@@ -15,3 +15,15 @@ def test_a_missing_damper_number_is_named_missing_not_none(key):
     msg = str(e.value)
     assert msg.startswith(f"damper 'ts'.{key}: missing (a number from "), msg
     assert "None" not in msg and "\n" not in msg
+
+
+def test_the_preset_advice_for_a_quarter_2dof_names_no_preset_that_is_refused_too():
+    data = {"vehicle": {"preset": "bus-table1", "model": "quarter-2dof"},
+            "damper": [{"name": "l", "type": "linear", "c_s0": 1e4}]}
+    with pytest.raises(StudyError) as e:
+        parse_study(data, None)
+    msg = str(e.value)
+    assert "give every value" in msg
+    advised = [p for p in ("bus-gmc", "bus-gmc-laden") if f"'{p}'" in msg]
+    for p in advised:         # whatever preset the message advises must then be accepted
+        parse_study({**data, "vehicle": {"preset": p, "model": "quarter-2dof"}}, None)

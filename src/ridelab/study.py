@@ -891,8 +891,10 @@ def _model(t: dict):
                              f"'full', not vehicle.model = {kind!r}")
         base = models_mod.bus_preset(kind, MODEL_PRESETS[preset])
     elif preset is not None and kind != "quarter-3dof":
+        advice = ("use preset 'bus-gmc' or give every value" if kind in ("pitch-plane", "full")
+                  else "give every value (m_s and [vehicle.front]; no preset has this model)")
         raise StudyError(f"vehicle.preset = {preset!r} is the seed's 3-DOF quarter model: for "
-                         f"vehicle.model = {kind!r} use preset 'bus-gmc' or give every value")
+                         f"vehicle.model = {kind!r} {advice}")
     spec_form = any(k in t for k in _MODEL_KEYS)
     if kind == "quarter-3dof" and not spec_form:
         return None                               # the seed's keys, the seed's path
