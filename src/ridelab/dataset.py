@@ -167,7 +167,7 @@ def write_study_outputs(results, folder, figures: bool = True) -> list[pathlib.P
     data = dict(data)
     written = []
     if len(results.dampers) > 1:
-        settings = dict(results.study.pareto or {})
+        settings = pareto.study_settings(results)
         front = pareto.front_mask(results, **settings)
         data["pareto_front"] = (("case", "damper"), front.astype(np.int8),
                                 {"units": "1", "long_name": "1 if the design is non-dominated "

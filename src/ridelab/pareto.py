@@ -19,6 +19,33 @@ from .metrics import DAMPER_PARAMS, METRIC
 
 #: Default objectives.
 DEFAULT = ("dva", "tdl", "sdd")
+#: Objectives of a model without a seat (``quarter-2dof``: no DVA): the body's acceleration.
+NO_SEAT = ("bva", "tdl", "sdd")
+
+
+def study_settings(results) -> dict:
+    """The Pareto settings of a study's results: its ``[pareto]`` table, and for a model
+    without a seat (no DVA at any simulation) the objectives :data:`NO_SEAT` unless given.
+
+    Parameters
+    ----------
+    results : ridelab.results.Results
+        The results.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of :func:`front_mask`, :func:`front_columns`, :func:`write_figure`.
+    """
+    from .metrics import METRICS
+
+    settings = dict(results.study.pareto or {})
+    if "objectives" not in settings and not np.isfinite(
+            results.values[..., METRICS.index("dva")]).any():
+        settings["objectives"] = NO_SEAT
+    return settings
+
+
 #: Parameter columns of pareto.csv and their units in the header.
 PARAM_COLUMNS = {p: par.column for p, par in DAMPER_PARAMS.items()}
 
@@ -316,5 +343,5 @@ def write_pareto_figure(results, folder) -> list[pathlib.Path]:
     """
     if len(results.dampers) <= 2:
         return []
-    settings = dict(results.study.pareto or {})
+    settings = study_settings(results)
     return [write_figure(results, pathlib.Path(folder) / "fig_pareto.png", **settings)]

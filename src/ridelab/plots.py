@@ -200,6 +200,26 @@ def draws_sweeps(results) -> bool:
     return len(results.case_names) * len(results.dampers) <= MAX_LINES
 
 
+def sweep_metrics(results) -> list[str]:
+    """The metrics of :data:`SWEEP_FILES` that have a value somewhere (a quarter-2dof has no
+    seat: no DVA, and no empty DVA figure).
+
+    Parameters
+    ----------
+    results : ridelab.results.Results
+        The results.
+
+    Returns
+    -------
+    list of str
+        Keys of :data:`SWEEP_FILES`, in its order.
+    """
+    from .metrics import METRICS
+
+    return [m for m in SWEEP_FILES
+            if np.isfinite(results.values[..., METRICS.index(m)]).any()]
+
+
 def shared_study_figures(results) -> list[str]:
     """The study figures that hold for every case: :data:`DAMPER_FILE` when the cases share
     their dampers, :data:`ROAD_FILE` when they share their road.
@@ -459,8 +479,9 @@ def write_figures(results, out_dir, transmissibility_kmh: float | None = None,
             spec = spectral if spectral is not None else spectral_curves(study, results.method)
         if spec is not None and any(len(v) != len(results.speeds_kmh) for v in spec.values()):
             spec = None   # results of other speeds than the study's (e.g. edited study.toml)
-        for metric, fname in SWEEP_FILES.items():
-            paths.append(_save(sweep_figure(results, metric, spectral=spec), out / fname))
+        for metric in sweep_metrics(results):
+            paths.append(_save(sweep_figure(results, metric, spectral=spec),
+                               out / SWEEP_FILES[metric]))
     shared = shared_study_figures(results)
     if shared:
         rendered = rendered if rendered is not None else render_study_figures(study)

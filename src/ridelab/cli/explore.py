@@ -55,7 +55,7 @@ def brief(results) -> str:
     """Summary of a large study: size, and the non-dominated designs of each case."""
     from .. import pareto
 
-    settings = dict(results.study.pareto or {})
+    settings = pareto.study_settings(results)
     lines = [f"{len(results.case_names)} case(s), {len(results.dampers)} damper design(s), "
              f"{len(results.speeds_kmh)} speed(s), {len(results.seeds)} seed(s)"]
     if len(results.dampers) > 1:
@@ -130,7 +130,7 @@ def _pareto(f, stage, speeds, objectives, aggregate):
         res = read_results(f)
     except StudyError as e:
         fail(str(e))
-    settings = dict(res.study.pareto or {})
+    settings = pareto.study_settings(res)
     if speeds:
         try:
             settings["speeds_kmh"] = [float(v) for v in speeds.split(",")]

@@ -435,12 +435,16 @@ class _Report:
         if len(cf.dampers) == 1:
             items.append(f"One damper only ({_e(cf.ref)}): no comparison between dampers.")
         elif many:
-            items.extend(self._ranking(cf, m) for m in PAPER)
+            items.extend(self._ranking(cf, m) for m in PAPER if self._has(cf, m))
         else:
-            for m in PAPER:
+            for m in filter(lambda m: self._has(cf, m), PAPER):
                 for d in cf.dampers[1:]:
                     items.append(self._pairwise(cf, m, d))
-        if many:
+        if not any(np.isfinite(cf.comfort[d].peak) for d in cf.dampers):
+            items.append("<b>Comfort limit</b>: not judged: the model has no seat, so there is "
+                         "no DVA (ISO 2631-1 judges comfort at the seat); BVA, SDD and TDL are "
+                         "those of the body and the wheel.")
+        elif many:
             items.append(self._comfort_limit_many(cf))
         else:
             items.extend(self._comfort_limit(cf, d) for d in cf.dampers)
@@ -473,6 +477,11 @@ class _Report:
                               if self._random_phase() else f"({self._seeds_text()}); ")
                            + "each case's values are its own.")
         return "<h3>Case comparison</h3>" + _fold(t, len(rows), "Case comparison")
+
+    @staticmethod
+    def _has(cf, metric: str) -> bool:
+        """Whether a metric has a value for some damper of the case (no seat: no DVA)."""
+        return any(np.isfinite(cf.peaks[metric][d].high) for d in cf.dampers)
 
     def _pairwise(self, cf, metric: str, d: str) -> str:
         m = METRIC[metric]
@@ -971,7 +980,7 @@ class _Report:
         if self._draws_sweeps():
             lines = "per case and damper" if self.F.several else "per damper"
             out += ["<h3>Speed sweeps</h3>", '<div class="figs">']
-            for m in plots.SWEEP_FILES:
+            for m in plots.sweep_metrics(self.r):
                 lim = METRIC[m].limits
                 extra = "".join(f"; the dotted line is the {x.value:g} {METRIC[m].display_unit} "
                                 f"limit of {x.source}" for x in lim)

@@ -35,6 +35,10 @@ def summary_text(f) -> str:
             lines.append(f"{m.label} [{m.si_display}]")
             for d in cf.dampers:
                 pk = cf.peaks[key][d]
+                if not np.isfinite(pk.high):     # no value at any speed (no seat: no DVA)
+                    lines.append(f"  {d:>12}: none" + (" (the model has no seat)"
+                                                        if key == "dva" else ""))
+                    continue
                 line = f"  {d:>12}: peak {pk.high:.4g} at {pk.at_high:g} km/h"
                 if d != ref:
                     diff = cf.diff(key, d)
@@ -46,6 +50,9 @@ def summary_text(f) -> str:
                 lines.append(line)
         for d in cf.dampers:
             c = cf.comfort[d]
+            if not np.isfinite(c.peak):
+                lines.append(f"  {d}: no DVA (the model has no seat): comfort not judged")
+                continue
             verdict = "below" if c.peak < COMFORT_LIMIT else "above"
             lines.append(f"  {d}: max DVA {c.peak:.3f} m/s² is {verdict} {COMFORT_LIMIT:g} m/s² "
                          f"(ISO 2631-1 Annex C: {comfort_class(c.peak)})")
@@ -72,6 +79,9 @@ def case_lines(cases) -> list[str]:
         head = f"{cf.name}" + (f" ({params})" if params else "")
         for d in cf.dampers:
             c = cf.comfort[d]
+            if not np.isfinite(c.peak):
+                out.append(f"  {head}: {d}: no DVA (the model has no seat)")
+                continue
             out.append(f"  {head}: {d}: highest DVA {c.peak:.4g} m/s² at {c.at:g} km/h "
                        f"({comfort_class(c.peak)})")
     return out
