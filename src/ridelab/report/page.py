@@ -448,6 +448,11 @@ class _Report:
             items.append(self._comfort_limit_many(cf))
         else:
             items.extend(self._comfort_limit(cf, d) for d in cf.dampers)
+        if hasattr(self.study.road, "events") and self.study.road.base is None:
+            items.append("<b>Caveat</b>: on a flat road with events, DVA is the r.m.s. over the "
+                         "whole run (the lead-in and the decay after the last event included), "
+                         "so it falls as the run grows; the crossing's comfort is its VDV and "
+                         "MTVV (ISO 2631-1 6.3; section “Road events: transient metrics”).")
         return items
 
     def _case_comparison(self) -> str:
