@@ -448,6 +448,9 @@ class _Report:
             items.append(self._comfort_limit_many(cf))
         else:
             items.extend(self._comfort_limit(cf, d) for d in cf.dampers)
+        seats = self._seats_item(cf)
+        if seats:
+            items.append(seats)
         if hasattr(self.study.road, "events") and self.study.road.base is None:
             items.append("<b>Caveat</b>: on a flat road with events, DVA is the r.m.s. over the "
                          "whole run (the lead-in and the decay after the last event included), "
@@ -482,6 +485,38 @@ class _Report:
                               if self._random_phase() else f"({self._seeds_text()}); ")
                            + "each case's values are its own.")
         return "<h3>Case comparison</h3>" + _fold(t, len(rows), "Case comparison")
+
+    def _seats_item(self, cf) -> str:
+        """With several seats: where a seat other than the first (whose DVA the items above
+        compare) rides worst, and the highest DVA of any seat (issue 13)."""
+        from .findings import seat_findings
+
+        if getattr(self.r, "seat_values", None) is None:
+            return ""
+        seats = list(self.r.locations.get("seat") or ())
+        if len(seats) < 2:
+            return ""
+        found = seat_findings(self.r, cf.name if self.F.several else None)
+        if not found:
+            return ""
+        parts, best = [], None
+        for sf in found:
+            other = np.array([w not in ("", seats[0]) for w in sf.worst])
+            if other.any():
+                names = sorted({w for w, o in zip(sf.worst, other) if o})
+                parts.append(f"{', '.join(map(_e, names))} for {_e(sf.damper)} at "
+                             f"{_count(int(other.sum()), other.size)} ({_ranges(sf.speeds, other)})")
+            for seat, v in sf.dva.items():
+                if np.isfinite(v).any():
+                    i = int(np.nanargmax(v))
+                    if best is None or v[i] > best[0]:
+                        best = (float(v[i]), seat, sf.speeds[i], sf.damper)
+        head = (f"<b>Seats</b>: the DVA above is the first seat's ({_e(seats[0])}); ")
+        where = ("another seat rides worse: " + "; ".join(parts)) if parts else \
+            f"no other seat rides worse than {_e(seats[0])} at any speed"
+        top = (f"; the highest DVA of any seat is {_g(best[0])} m/s² ({_e(best[1])}, "
+               f"{_kmh(best[2])} km/h, {_e(best[3])})") if best is not None else ""
+        return head + where + top + " (section “Seats and axles”)."
 
     @staticmethod
     def _has(cf, metric: str) -> bool:
