@@ -319,7 +319,8 @@ class _Report:
     def damper_png(self) -> bytes:
         from .. import plots
 
-        return self._std_figure(plots.DAMPER_FILE, lambda: plots.damper_figure(self.study.dampers))
+        return self._std_figure(plots.DAMPER_FILE, lambda: plots.damper_figure(
+            self.study.dampers, rears=getattr(self.study, "rear_dampers", ())))
 
     def road_png(self) -> bytes:
         from .. import plots
@@ -434,15 +435,27 @@ class _Report:
         if len(cf.dampers) == 1:
             items.append(f"One damper only ({_e(cf.ref)}): no comparison between dampers.")
         elif many:
-            items.extend(self._ranking(cf, m) for m in PAPER)
+            items.extend(self._ranking(cf, m) for m in PAPER if self._has(cf, m))
         else:
-            for m in PAPER:
+            for m in filter(lambda m: self._has(cf, m), PAPER):
                 for d in cf.dampers[1:]:
                     items.append(self._pairwise(cf, m, d))
-        if many:
+        if not any(np.isfinite(cf.comfort[d].peak) for d in cf.dampers):
+            items.append("<b>Comfort limit</b>: not judged: the model has no seat, so there is "
+                         "no DVA (ISO 2631-1 judges comfort at the seat); BVA, SDD and TDL are "
+                         "those of the body and the wheel.")
+        elif many:
             items.append(self._comfort_limit_many(cf))
         else:
             items.extend(self._comfort_limit(cf, d) for d in cf.dampers)
+        seats = self._seats_item(cf)
+        if seats:
+            items.append(seats)
+        if hasattr(self.study.road, "events") and self.study.road.base is None:
+            items.append("<b>Caveat</b>: on a flat road with events, DVA is the r.m.s. over the "
+                         "whole run (the lead-in and the decay after the last event included), "
+                         "so it falls as the run grows; the crossing's comfort is its VDV and "
+                         "MTVV (ISO 2631-1 6.3; section “Road events: transient metrics”).")
         return items
 
     def _case_comparison(self) -> str:
@@ -472,6 +485,43 @@ class _Report:
                               if self._random_phase() else f"({self._seeds_text()}); ")
                            + "each case's values are its own.")
         return "<h3>Case comparison</h3>" + _fold(t, len(rows), "Case comparison")
+
+    def _seats_item(self, cf) -> str:
+        """With several seats: where a seat other than the first (whose DVA the items above
+        compare) rides worst, and the highest DVA of any seat (issue 13)."""
+        from .findings import seat_findings
+
+        if getattr(self.r, "seat_values", None) is None:
+            return ""
+        seats = list(self.r.locations.get("seat") or ())
+        if len(seats) < 2:
+            return ""
+        found = seat_findings(self.r, cf.name if self.F.several else None)
+        if not found:
+            return ""
+        parts, best = [], None
+        for sf in found:
+            other = np.array([w not in ("", seats[0]) for w in sf.worst])
+            if other.any():
+                names = sorted({w for w, o in zip(sf.worst, other) if o})
+                parts.append(f"{', '.join(map(_e, names))} for {_e(sf.damper)} at "
+                             f"{_count(int(other.sum()), other.size)} ({_ranges(sf.speeds, other)})")
+            for seat, v in sf.dva.items():
+                if np.isfinite(v).any():
+                    i = int(np.nanargmax(v))
+                    if best is None or v[i] > best[0]:
+                        best = (float(v[i]), seat, sf.speeds[i], sf.damper)
+        head = (f"<b>Seats</b>: the DVA above is the first seat's ({_e(seats[0])}); ")
+        where = ("another seat rides worse: " + "; ".join(parts)) if parts else \
+            f"no other seat rides worse than {_e(seats[0])} at any speed"
+        top = (f"; the highest DVA of any seat is {_g(best[0])} m/s² ({_e(best[1])}, "
+               f"{_kmh(best[2])} km/h, {_e(best[3])})") if best is not None else ""
+        return head + where + top + " (section “Seats and axles”)."
+
+    @staticmethod
+    def _has(cf, metric: str) -> bool:
+        """Whether a metric has a value for some damper of the case (no seat: no DVA)."""
+        return any(np.isfinite(cf.peaks[metric][d].high) for d in cf.dampers)
 
     def _pairwise(self, cf, metric: str, d: str) -> str:
         m = METRIC[metric]
@@ -712,15 +762,20 @@ class _Report:
         out.append("<h3>Dampers</h3>")
         rows = []
         run_in = self._run_in()
-        for k, d in enumerate(s.dampers):
-            if d.kind == "table":
-                par = "curve file " + _e(d.params.get("source", ""))
-            else:
-                par = ", ".join(f"{_e(p)} = {_g(x, 8)} {_dunit(p)}".removesuffix(" -")
-                                for p, x in d.params.items() if isinstance(x, (int, float)))
-            rows.append([_e(d.name) + (" (reference)" if k == 0 else ""), _e(d.kind), par,
-                         _g(d.c_equivalent, 6), _g(d.min_slope, 6), _g(d.max_slope, 6),
-                         run_in.get(d.name, "n/a")])
+        rears = list(getattr(s, "rear_dampers", ()) or [None] * len(s.dampers))
+        for k, (front, rear) in enumerate(zip(s.dampers, rears)):
+            # a damper given per axle (issue 13): one row per axle, each its own law
+            laws = [(front, "")] if rear is None else [(front, ", front axle"),
+                                                       (rear, ", rear axle")]
+            for d, axle in laws:
+                if d.kind == "table":
+                    par = "curve file " + _e(d.params.get("source", ""))
+                else:
+                    par = ", ".join(f"{_e(p)} = {_g(x, 8)} {_dunit(p)}".removesuffix(" -")
+                                    for p, x in d.params.items() if isinstance(x, (int, float)))
+                rows.append([_e(front.name) + (" (reference)" if k == 0 else "") + axle,
+                             _e(d.kind), par, _g(d.c_equivalent, 6), _g(d.min_slope, 6),
+                             _g(d.max_slope, 6), run_in.get(front.name, "n/a")])
         out.append(_fold(_table(["damper", "type", "parameters",
                                  "c<sub>s0</sub> equivalent [N·s/m]", "smallest slope [N·s/m]",
                                  "largest slope [N·s/m]", "run-in [s]"], rows, left=3,
@@ -735,10 +790,17 @@ class _Report:
         out.append("<h3>Road</h3>")
         out.append(self._road_table())
         if self._shared_figures(plots.ROAD_FILE):
-            out.append('<div class="figs">' + _figure(
-                self.road_png(), "road profile sample and its PSD",
-                f"A sample of the road (seed {s.seeds[0]}) and its PSD against the ISO 8608 "
-                "class lines.") + "</div>")
+            if hasattr(s.road, "events"):   # ridelab.events.EventRoad: no PSD is drawn
+                base = ("a flat road" if s.road.base is None else "the measured profile"
+                        if s.road.measured else f"the random road of seed {s.seeds[0]}")
+                alt, cap = "road events", (
+                    f"The road: its events on {base} (shaded), and each event close up as "
+                    "the wheel takes it.")
+            else:
+                alt, cap = "road profile sample and its PSD", (
+                    f"A sample of the road (seed {s.seeds[0]}) and its PSD against the "
+                    "ISO 8608 class lines.")
+            out.append('<div class="figs">' + _figure(self.road_png(), alt, cap) + "</div>")
 
         out.append("<h3>Speeds, temporal band and solver step</h3>")
         out.append(self._solver_table())
@@ -958,7 +1020,7 @@ class _Report:
         if self._draws_sweeps():
             lines = "per case and damper" if self.F.several else "per damper"
             out += ["<h3>Speed sweeps</h3>", '<div class="figs">']
-            for m in plots.SWEEP_FILES:
+            for m in plots.sweep_metrics(self.r):
                 lim = METRIC[m].limits
                 extra = "".join(f"; the dotted line is the {x.value:g} {METRIC[m].display_unit} "
                                 f"limit of {x.source}" for x in lim)
