@@ -318,6 +318,9 @@ def test_road_figure_of_event_studies(tmp_path):
     a1, a2 = fig.axes[:2]
     assert "flat road" in a1.get_title()
     assert len(a2.lines) == 2            # the lower half: the road and the cam's effective road
+    # the upper half spans the whole crossing (to the event's end and the settling time after)
+    run_m = flat.road.duration(20 / 3.6) * 20 / 3.6
+    assert run_m > flat.road.end_m + 10 and a1.lines[0].get_xdata()[-1] >= run_m - 0.02
     d = _pot("point")
     d["road"] = {"class": "C", "length_m": 100.0, "event": _POT["road"]["event"]}
     rnd = parse_study(d, None)

@@ -396,12 +396,14 @@ def _event_road_figure(plt, fig, axes, road, seed: int, v: float):
     waves = None if road.base is None or road.measured else road.base.waves(seed, v)
     point = replace(road, contact="point", cam=None)
     dx = min(road.feature_m / 20, 0.01)
-    x = np.arange(0.0, road.length + dx / 2, dx)
+    run_m = road.duration(v) * v          # the crossing runs on until the response has decayed
+    x = np.arange(0.0, max(road.length, run_m) + dx / 2, dx)
     a1.plot(x, point.input(0.0, dx, x.size, v, waves)[0] * 1e3, lw=0.6)
     for e in road.events:
         a1.axvspan(e.at_m, e.end_m, color="C1", alpha=0.15, lw=0)
     if road.base is None:
-        title = f"{len(road.events)} road event(s) on a flat road"
+        title = (f"{len(road.events)} road event(s) on a flat road (the run: {x[-1]:.0f} m at "
+                 f"{v * 3.6:.0f} km/h)")
     elif road.measured:
         title = (f"{len(road.events)} road event(s) (shaded) on the measured profile "
                  f"{pathlib.Path(road.base.source).name}")
