@@ -41,3 +41,24 @@ def test_pitch_plane_panels_keep_the_centre_line_only():
         lines = _body_lines(ax)
         assert len(lines) == 1
         assert abs(np.max(np.abs(lines[0].get_ydata())) - 1.0) < 1e-12
+
+
+def test_pitch_plane_titles_give_the_node_where_the_body_line_crosses_zero():
+    # a coupled bounce-pitch mode is told apart by its node (issue 13's trial: the "pitch"
+    # mode of the bus preset has its node near the rear axle); the title's node must be
+    # where the drawn centre line z + x theta changes sign (the line is exactly linear in x)
+    lm, fig = _figure("pitch-plane")
+    nodes = 0
+    for ax in fig.axes:
+        t = ax.get_title()
+        (line,) = _body_lines(ax)
+        x, z = line.get_xdata(), line.get_ydata()
+        if "node at x = " in t:
+            node = float(t.split("node at x = ")[1].split(" m")[0])
+            x0 = x[0] - z[0] * (x[-1] - x[0]) / (z[-1] - z[0])      # the line's zero
+            assert abs(x0 - node) < 0.006, t                      # the title's 2 decimals
+            assert np.sign(z[0]) != np.sign(z[-1])
+            nodes += 1
+        else:
+            assert "no node on the body" in t and np.all(np.sign(z) == np.sign(z[0])), t
+    assert nodes >= 1

@@ -222,8 +222,13 @@ def modes_figure(model):
             ax.plot(s.x_m, phi[n_st + len(model.body.dofs) + j], "o", color="C1", ms=5,
                     label="seat" if j == 0 else None)
         roll = ""
+        b0 = model._body_slice().start
+        if "pitch" in model.body.dofs:   # a coupled mode: where it leaves the body still
+            node = -phi[b0] / phi[b0 + 1] if phi[b0 + 1] != 0 else np.inf
+            roll = (f", node at x = {node:+.2f} m" if lo <= node <= hi
+                    else ", no node on the body")
         if "roll" in model.body.dofs:
-            roll = f", roll {phi[model._body_slice().start + 2]:+.3f} rad"
+            roll += f", roll {phi[b0 + 2]:+.3f} rad"
         ax.set_title(f"{label}: {f:.3g} Hz{roll}", fontsize=9)
         ax.set_ylabel("displacement [-]")
         ax.grid(True, alpha=0.3)
