@@ -93,6 +93,8 @@ TYPES = ("round-top", "sinusoidal", "flat-top", "pothole", "ridge", "cushion", "
          "profile")
 #: Tyre contact models of ``[vehicle] contact`` (:mod:`ridelab.contact`).
 CONTACTS = _contact.CONTACTS
+#: Wheel paths of ``[[road.event]] track`` (the full vehicle's two tracks).
+TRACKS = ("both", "left", "right")
 #: Modal decay times a crossing runs for after the last event (amplitude e^-10).
 DECAY_TIMES = 10.0
 #: Fewest RK4 steps over the shortest feature of an event.
@@ -133,7 +135,12 @@ class Event:
     width_m : float, optional
         A cushion's base width, m (None: :data:`CUSHION_WIDTH`).
     offset_m : float
-        A cushion's: lateral distance of the wheel path from its centre line, m.
+        A cushion's: lateral distance of the wheel path from its centre line, m (on
+        ``vehicle.model = "full"``: of the vehicle's centre line, positive to the left;
+        each wheel path is at ``offset_m + y`` with ``y = +-track_m / 2``).
+    track : str
+        The wheel paths the event lies on: ``"both"`` (default), ``"left"`` or
+        ``"right"`` (only for ``vehicle.model = "full"``, which has two tracks).
     """
 
     type: str
@@ -145,8 +152,12 @@ class Event:
     source: str = ""
     width_m: float | None = None
     offset_m: float = 0.0
+    track: str = "both"
 
     def __post_init__(self):
+        if self.track not in TRACKS:
+            raise ValueError(f"road.event.track = {self.track!r}: must be one of "
+                             f"{', '.join(map(repr, TRACKS))}")
         if self.type not in TYPES:
             raise ValueError(f"road.event.type = {self.type!r}: must be one of {', '.join(TYPES)}")
         if self.type == "cushion" and self.width_m is None:   # defaults written out: a study's
@@ -197,10 +208,34 @@ class Event:
     def lateral(self) -> float:
         """A cushion's height fraction on the wheel path, ``f_y`` of the module notes
         (1 for every other type)."""
+        return self.lateral_at(0.0)
+
+    def lateral_at(self, y: float) -> float:
+        """A cushion's height fraction on the wheel path ``y`` m to the left of ``offset_m``
+        (the full vehicle's wheels at ``y = +-track / 2``); 1 for every other type.
+
+        Parameters
+        ----------
+        y : float
+            Lateral position of the wheel path from the vehicle's centre line, m.
+        """
         if self.type != "cushion":
             return 1.0
-        return float(np.clip((self.width / 2 - abs(self.offset_m))
+        return float(np.clip((self.width / 2 - abs(self.offset_m + y))
                              / (CUSHION_SIDE_GRADIENT * self.height_m), 0.0, 1.0))
+
+    def on(self, y: float | None) -> bool:
+        """Whether the event lies on the wheel path at ``y`` (None: a single-track model,
+        every event; ``y > 0`` the left track).
+
+        Parameters
+        ----------
+        y : float or None
+            Lateral position of the wheel path, m, positive to the left.
+        """
+        if y is None or self.track == "both":
+            return True
+        return self.track == ("left" if y > 0 else "right")
 
     @property
     def end_m(self) -> float:
@@ -222,7 +257,7 @@ class Event:
             return float(np.min(np.diff(self.profile[0])))
         return self.length_m
 
-    def shape(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def shape(self, s: np.ndarray, lat: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Elevation (m) and slope (m/m) at ``s`` m from the event's start.
 
         Parameters
@@ -230,6 +265,9 @@ class Event:
         s : ndarray
             Distance from the event's start, m (any values: zero before, the
             final level after).
+        lat : float
+            Lateral position of the wheel path from the vehicle's centre line, m (a
+            cushion's height fraction, :meth:`lateral_at`; 0 for a single-track model).
 
         Returns
         -------
@@ -251,7 +289,7 @@ class Event:
             y[on] = H * (1 - np.cos(2 * np.pi * u / L)) / 2
             d[on] = H * np.pi / L * np.sin(2 * np.pi * u / L)
         elif self.type in RAMPED:
-            r, f = self.ramp, self.lateral
+            r, f = self.ramp, self.lateral_at(lat)
             fx = np.clip(np.minimum(u, L - u) / r, 0.0, 1.0)
             y[on] = H * np.minimum(fx, f)
             d[on] = np.where(fx >= f, 0.0, np.where(u < r, H / r, np.where(u > L - r, -H / r, 0.0)))
@@ -378,7 +416,8 @@ class EventRoad:
             return self.base.length / speed
         return self.end_m / speed + self.settle_s
 
-    def sample(self, x0: float, dx: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+    def sample(self, x0: float, dx: float, count: int, y: float | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
         """Elevation (m) and slope (m/m) of the events on ``x0 + j dx`` (the random road
         under them, if any, not included), ``x`` from the start of the run.
 
@@ -390,6 +429,10 @@ class EventRoad:
             Grid spacing, m (half an RK4 step times the speed).
         count : int
             Number of samples.
+        y : float, optional
+            The wheel path's lateral position, m, positive to the left (the full
+            vehicle's; :meth:`Event.on`, :meth:`Event.lateral_at`); None: a
+            single-track model, every event on its one path.
 
         Returns
         -------
@@ -399,13 +442,15 @@ class EventRoad:
         y = np.zeros(count)
         d = np.zeros(count)
         for e in self.events:
-            ye, de = e.shape(x - e.at_m)
+            if not e.on(y):
+                continue
+            ye, de = e.shape(x - e.at_m, 0.0 if y is None else y)
             y += ye
             d += de
         return y, d
 
-    def input(self, x0: float, dx: float, count: int, speed: float, waves=None
-              ) -> tuple[np.ndarray, np.ndarray]:
+    def input(self, x0: float, dx: float, count: int, speed: float, waves=None,
+              y: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The road the wheel takes as input on ``x0 + j dx``: the random road's waves (if
         any) plus the events, through the contact model.
 
@@ -428,6 +473,8 @@ class EventRoad:
         waves : ridelab.road.Waves, optional
             The random road's realisation (``base.waves(seed, speed)``); None on
             a flat road.
+        y : float, optional
+            The wheel path's lateral position, m (as :meth:`sample`).
 
         Returns
         -------
@@ -437,20 +484,20 @@ class EventRoad:
         m = 0 if self.cam is None else int(math.ceil((self.cam.a_e + self.cam.l_s / 2) / dx)) + 2
         n, xs = count + 2 * m, x0 - m * dx
         if waves is None:
-            y, d = self.sample(xs, dx, n)
+            yy, d = self.sample(xs, dx, n, y)
             yd = d * speed
             if self.measured:                  # a measured profile under the events
                 yb, db = self._measured(xs, dx, n)
-                y, yd = yb + y, (db + d) * speed
+                yy, yd = yb + yy, (db + d) * speed
         else:
-            y, yd = np.empty(n), np.empty(n)
-            waves.sample_into(xs, dx, speed, y, yd)
-            ye, de = self.sample(xs, dx, n)
-            y += ye
+            yy, yd = np.empty(n), np.empty(n)
+            waves.sample_into(xs, dx, speed, yy, yd)
+            ye, de = self.sample(xs, dx, n, y)
+            yy += ye
             yd += de * speed
         if self.cam is not None:
-            y, yd = _contact.envelop(self.cam, y, dx, speed)
-        return y[m:m + count], yd[m:m + count]
+            yy, yd = _contact.envelop(self.cam, yy, dx, speed)
+        return yy[m:m + count], yd[m:m + count]
 
     def _measured(self, x0: float, dx: float, n: int) -> tuple[np.ndarray, np.ndarray]:
         """The measured profile under the events on ``x0 + j dx``, held level at its end
@@ -482,6 +529,8 @@ class EventRoad:
                 t["ramp_m"] = e.ramp
             if e.type == "cushion":
                 t.update(width_m=e.width, offset_m=e.offset_m)
+            if e.track != "both":
+                t["track"] = e.track
             out.append(t)
         return out
 
@@ -600,8 +649,9 @@ def multi_crossing(case, hist: np.ndarray, cols: tuple, h: float, tyre_min: floa
     h : float
         The RK4 step, s.
     tyre_min, off_s : float
-        The kernel's smallest tyre load (N) and time off the road (s) of the
-        first station (``MultiOut.station["tyre_min_n"]``, ``["off_s"]``).
+        The kernel's smallest tyre load (N) and time off the road (s)
+        (``MultiOut.station["tyre_min_n"]``, ``["off_s"]``; :func:`run_crossings` gives
+        the worst station's).
 
     Returns
     -------
@@ -610,7 +660,8 @@ def multi_crossing(case, hist: np.ndarray, cols: tuple, h: float, tyre_min: floa
         unilateral tyre never below 0), travel from its deflection ``d`` (> 0 in
         extension, the seed's ``x_s - x_u``).
     history : dict of ndarray
-        :data:`HISTORY_COLUMNS`.
+        :data:`HISTORY_COLUMNS` (the first seat and station), then for each further
+        station ``travel_<st>_m``, ``tyre_load_<st>_n`` and ``road_<st>_m``.
     """
     from . import iso2631
 
@@ -625,6 +676,12 @@ def multi_crossing(case, hist: np.ndarray, cols: tuple, h: float, tyre_min: floa
     hd = dict(zip(HISTORY_COLUMNS, (t, t * case.speed, q["road"].copy(), q["a_d"].copy(),
                                     aw.copy(), q["a_s"].copy(), q["defl"].copy(),
                                     q["load"].copy())))
+    ix = {c: i for i, c in enumerate(cols)}
+    stations = [c[len("defl_"):] for c in cols if c.startswith("defl_")]
+    for st in stations[1:]:      # a model's other stations (the rear axle ...), by name
+        hd[f"travel_{st}_m"] = hist[:, ix[f"defl_{st}"]].copy()
+        hd[f"tyre_load_{st}_n"] = hist[:, ix[f"tyre_n_{st}"]].copy()
+        hd[f"road_{st}_m"] = hist[:, ix[f"road_{st}"]].copy()
     return tr, hd
 
 
@@ -750,19 +807,79 @@ def run_crossings(cases, histories: bool = False):
     return (out, extra, saved) if histories else (out, extra)
 
 
-def _multi_batch(sub, idx, where, out, extra, saved) -> None:
-    """One batch of crossings with nonlinear options through :func:`ridelab.multi_engine.run_batch`:
-    ``sub[idx]`` are the cases, ``where`` their rows in ``out``, ``extra`` and ``saved``."""
+def _multi_batch(sub, idx, where, out, extra, saved):
+    """One batch of crossings through :func:`ridelab.multi_engine.run_batch` (a model, or
+    nonlinear options): ``sub[idx]`` are the cases, ``where`` their rows in ``out``, ``extra``
+    and ``saved``.  The transient columns' smallest tyre load and time off the road are the
+    worst station's (the lowest load, the longest time); returns ``run_batch``'s output."""
     from .multi_engine import run_batch
 
-    m, _, grids, mo = run_batch([sub[i] for i in idx], history_every=1)
+    res = run_batch([sub[i] for i in idx], history_every=1)
+    m, _, grids, mo = res
     for l, (i, w) in enumerate(zip(idx, where)):
         g = grids[l]
         hl = mo.hist[l, :g.n_rec]
         out[w] = m[l]
         extra[w], hd = multi_crossing(sub[i], hl, mo.hist_columns, g.h,
-                                      mo.station["tyre_min_n"][l, 0], mo.station["off_s"][l, 0])
+                                      float(np.min(mo.station["tyre_min_n"][l])),
+                                      float(np.max(mo.station["off_s"][l])))
         saved[w] = (hl, g.h, hd)
+    return res
+
+
+def run_model_crossings(cases):
+    """Crossings of an :class:`EventRoad` by a vertical model (issue 13: ``"quarter-2dof"``,
+    ``"pitch-plane"``, ``"full"``), through :mod:`ridelab.multi_engine`.
+
+    Each axle meets the events at its own place (the rear one sampled at ``x - (a + b)``);
+    the run lasts until the rear axle has passed the last event and the slowest mode has
+    decayed (:attr:`EventRoad.settle_s`, plus ``(a + b) / v``).
+
+    Parameters
+    ----------
+    cases : list of ridelab.cases.Case
+        Model cases on event roads (one model layout).
+
+    Returns
+    -------
+    metrics : ndarray, shape (len(cases), len(ridelab.metrics.METRICS))
+        The seed's columns (the first seat and the front station, :mod:`ridelab.located`).
+    transient : ndarray, shape (len(cases), len(ridelab.metrics.TRANSIENT))
+        :func:`multi_crossing`: the first seat, the front station's travel and peak tyre
+        load, and the worst station's smallest tyre load and time off the road.
+    located : ridelab.located.Located
+        :data:`ridelab.metrics.LOCATED` per seat and station over the crossing.
+    extra : dict
+        :data:`ridelab.metrics.LOCATED_TRANSIENT` per seat and station
+        (:func:`ridelab.multi_engine.located_extra`, rows in case order).
+    saved : list of (ndarray, float, dict)
+        Per case its kernel history, step and :func:`multi_crossing` history (with
+        ``travel_<axle>_m``, ``tyre_load_<axle>_n``, ``road_<axle>_m`` for every station
+        behind the first).
+    """
+    from . import multibody
+    from .located import Located
+    from .metrics import LOCATED_TRANSIENT, METRICS, TRANSIENT
+    from .multi_engine import located_extra, plan
+
+    n = len(cases)
+    out = np.empty((n, len(METRICS)))
+    tr = np.empty((n, len(TRANSIENT)))
+    saved = [None] * n
+    model = cases[0].lumped()
+    loc = Located.empty(model, n)
+    extra = None
+    for idx in plan(cases):
+        m, lo, grids, mo = _multi_batch(cases, idx, idx, out, tr, saved)
+        loc.seat[idx] = lo.seat
+        loc.axle[idx] = lo.axle
+        ex = located_extra(multibody.metrics(mo, grids[0].h), model, LOCATED_TRANSIENT)
+        if extra is None:
+            extra = {d: (nm, ks, np.full((n,) + a.shape[1:], np.nan))
+                     for d, (nm, ks, a) in ex.items()}
+        for d, (_, _, a) in ex.items():
+            extra[d][2][idx] = a
+    return out, tr, loc, extra, saved
 
 
 def crossing_figure(histories, speed_kmh: float | None = None):

@@ -185,6 +185,18 @@ PAPER = ("dva", "bva", "sdd", "tdl")
 LOCATED = {"seat": ("dva", "bva"), "axle": ("sdd", "tdl", "tdl_peak")}
 
 
+#: Transient metrics per seat and per wheel station of a model's crossing of road events
+#: (:mod:`ridelab.events`; results.csv ``vdv_<seat>_m_s1_75``, ``tyre_off_<axle>_s`` ...,
+#: results.nc ``<key>_at_<dimension>``): per seat the Wk-weighted VDV (ISO 2631-1 eq. (8)),
+#: peak Wk-weighted and unweighted seat acceleration; per station peak travel in compression
+#: and in rebound, smallest tyre load and time off the road.
+LOCATED_TRANSIENT = {"seat": ("vdv", "seat_peak_w", "seat_peak"),
+                     "axle": ("travel_bump", "travel_rebound", "tyre_load_min", "tyre_off")}
+#: Per station on a random road with nonlinear options (``[vehicle] lift_off``,
+#: ``[vehicle.stops]``): smallest tyre load and time off the road.
+LOCATED_TYRE = {"axle": ("tyre_load_min", "tyre_off")}
+
+
 def located_column(key: str, location: str) -> str:
     """results.csv column of metric ``key`` at a seat or station: ``dva_driver_m_s2``.
 
@@ -195,7 +207,8 @@ def located_column(key: str, location: str) -> str:
     location : str
         Seat or station name.
     """
-    return f"{key}_{location}{METRIC[key].suffix}"
+    m = METRIC[key] if key in METRIC else TRANSIENT_METRIC[key]
+    return f"{key}_{location}{m.suffix}"
 
 
 @dataclass(frozen=True)
@@ -252,5 +265,6 @@ def by_column(column: str) -> Metric | None:
 
 
 __all__ = ["Metric", "Limit", "Parameter", "METRIC", "METRICS", "TRANSIENT", "TRANSIENT_METRIC",
+           "LOCATED_TRANSIENT", "LOCATED_TYRE",
            "PAPER", "COMFORT_LIMIT", "LOCATED", "located_column",
            "DAMPER_PARAMS", "PARAM_UNITS", "by_column"]

@@ -181,7 +181,9 @@ def time_grid(case: Case, waves=None):
         n_rec = int(math.ceil(road.length / v / h - 1e-9))
         x_start = -n_run_in * h * v
     elif isinstance(road, EventRoad):
-        n_rec = int(math.ceil(road.duration(v) / h - 1e-9)) - n_run_in
+        # a flat road's crossing lasts until the rear axle, (a + b) behind, has settled too
+        L = float(behind(model).max()) if road.base is None else 0.0
+        n_rec = int(math.ceil((road.duration(v) + L / v) / h - 1e-9)) - n_run_in
         x_start = 0.0
     else:
         # the rear axle starts on the profile's first point; the front one ends on its last
@@ -244,6 +246,9 @@ def run_batch(cases: list[Case], history_every: int = 0):
     m0 = models[0]
     ys, line_of = _lines(m0)
     off_m = behind(m0)
+    # the full vehicle's wheel paths carry their own events ([[road.event]] track, a
+    # cushion's offset per path); a single-track model takes every event on its one path
+    ev_y = (lambda line: ys[line]) if m0.model == "full" else (lambda line: None)
     seeds = list(dict.fromkeys(c.seed for c in cases))
     lines = {}
     if synthetic:
@@ -269,15 +274,16 @@ def run_batch(cases: list[Case], history_every: int = 0):
     for r, (s, line, L) in enumerate(keys):
         if synthetic and events is not None and events.cam is not None:
             # the enveloping tyre takes the random road and the events as one profile
-            y[r], yd[r] = events.input(x_start - L, dx, count, v, lines[s][line])
+            y[r], yd[r] = events.input(x_start - L, dx, count, v, lines[s][line],
+                                       y=ev_y(line))
         elif synthetic:
             delayed(lines[s][line], L).sample_into(x_start, dx, v, y[r], yd[r])
             if events is not None:      # events added to the random road (ridelab.events)
-                ye, de = events.sample(x_start - L, dx, count)
+                ye, de = events.sample(x_start - L, dx, count, ev_y(line))
                 y[r] += ye
                 yd[r] += de * v
         elif events is not None:        # through the tyre's contact model (ridelab.contact)
-            y[r], yd[r] = events.input(x_start - L, dx, count, v)
+            y[r], yd[r] = events.input(x_start - L, dx, count, v, y=ev_y(line))
         else:
             yy, dydx = _measured_line(road, ys[line], ys).sample(x_start - L, dx, count)
             y[r], yd[r] = yy, dydx * v
@@ -298,7 +304,8 @@ def run_batch(cases: list[Case], history_every: int = 0):
                           for i in range(len(m.stations))]
                 steady[key] = multibody.steady_state(m, np.array(ceq), inputs, 0.0, speed=v,
                                                      h=h, sos=sos)
-            elif events is not None:   # a crossing starts at rest in static equilibrium
+            elif events is not None and not events.measured:
+                # a crossing of a flat road starts at rest in static equilibrium
                 steady[key] = (np.zeros(2 * m.n_dof), z0[l])
             else:   # at rest in static equilibrium on the road's first samples
                 M, C, K = m.matrices(np.array(ceq))
@@ -347,6 +354,48 @@ def _finish(mm: dict, model: LumpedModel, W: int):
     out[:, col["tdl_peak"]] = mm["tdlmax"][:, 0]
     out[:, col["sdd_offset"]] = mm["sdd_mean"][:, 0]
     return out, loc
+
+
+#: The :func:`ridelab.multibody.metrics` entry (and its sign) of each metric of
+#: :data:`ridelab.metrics.LOCATED_TRANSIENT`.
+_EXTRA = {"vdv": ("vdv", 1.0), "seat_peak_w": ("awmax", 1.0), "seat_peak": ("admax", 1.0),
+          "travel_bump": ("sddmax", 1.0), "travel_rebound": ("sddmin", -1.0),
+          "tyre_load_min": ("tyre_min_n", 1.0), "tyre_off": ("off_s", 1.0)}
+
+
+def located_extra(mm: dict, model: LumpedModel, keys: dict) -> dict:
+    """Per-seat and per-station metrics beyond :data:`ridelab.metrics.LOCATED` from
+    :func:`ridelab.multibody.metrics`.
+
+    Parameters
+    ----------
+    mm : dict
+        :func:`ridelab.multibody.metrics` of a batch (W lanes).
+    model : LumpedModel
+        The case's model (:meth:`ridelab.cases.Case.lumped`, without the body probe).
+    keys : dict
+        ``{"seat": (...), "axle": (...)}``: :data:`ridelab.metrics.LOCATED_TRANSIENT` or
+        :data:`ridelab.metrics.LOCATED_TYRE`.
+
+    Returns
+    -------
+    dict
+        ``{dim: (names, keys, ndarray (W, len(names), len(keys)))}``: travel in compression
+        and in rebound both >= 0 (m), tyre load N, time off the road s.
+    """
+    n_seat = len(model.seats)
+    names = {"seat": tuple(s.name for s in model.seats),
+             "axle": tuple(s.name for s in model.stations)}
+    out = {}
+    for dim, ks in keys.items():
+        W = mm["vdv"].shape[0]
+        arr = np.full((W, len(names[dim]), len(ks)), np.nan)
+        for k, key in enumerate(ks):
+            src, sign = _EXTRA[key]
+            v = mm[src] * sign
+            arr[:, :, k] = v[:, :n_seat] if dim == "seat" else v
+        out[dim] = (names[dim], tuple(ks), arr)
+    return out
 
 
 def _batch_key(c: Case):

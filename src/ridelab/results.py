@@ -89,6 +89,13 @@ class Results:
         A model study's metrics per seat and per wheel station (issue 13), rows
         as ``cases``: results.csv gains ``dva_<seat>_m_s2`` ... after the metrics,
         results.nc the ``seat`` and ``axle`` dimensions.
+    extra : dict, optional
+        More metrics per seat and station, ``{dim: (names, keys, rows (len(cases),
+        len(names), len(keys)))}`` (:func:`ridelab.multi_engine.located_extra`:
+        :data:`ridelab.metrics.LOCATED_TRANSIENT` of a model's crossing,
+        :data:`ridelab.metrics.LOCATED_TYRE` with nonlinear options): results.csv
+        ``<key>_<location><unit>`` after the per-location columns, results.nc
+        ``<key>_at_<dim>``.
 
     Attributes
     ----------
@@ -110,10 +117,13 @@ class Results:
     locations : dict
         ``{"seat": names, "axle": names, "seat_x": m, "axle_x": m}`` of those (empty
         otherwise).
+    extra_values : dict
+        ``{dim: (names, keys, ndarray (case, damper, speed, seed, location, key))}`` of
+        ``extra`` (empty otherwise).
     """
 
     def __init__(self, study, cases, metrics, method: str = "time", approximate=None,
-                 transient=None, located=None):
+                 transient=None, located=None, extra=None):
         tags = [dict(t) for t in cases]
         M = np.asarray(metrics, dtype=float).reshape(len(tags), len(METRICS))
         known = [n for n, _ in _case_studies(study)]
@@ -146,6 +156,12 @@ class Results:
             self.transient = T
         if located is not None:
             self._set_located(located, idx, shape)
+        for dim, (names, keys, rows) in (extra or {}).items():
+            rows = np.asarray(rows, dtype=float)
+            full = np.full(shape + rows.shape[1:], np.nan)
+            full[idx] = rows
+            full.flags.writeable = False
+            self.extra_values[dim] = (tuple(names), tuple(keys), full)
 
     def _set_located(self, located, idx, shape) -> None:
         """Place the rows of a :class:`ridelab.located.Located` on the array (model studies)."""
@@ -208,6 +224,8 @@ class Results:
         self.seat_values = None
         self.axle_values = None
         self.locations: dict = {}
+        #: More metrics per seat and station (a model's crossing, nonlinear options), else {}.
+        self.extra_values: dict = {}
         self._cache: dict = {}
 
     # ------------------------------------------------------------------ labels
@@ -454,6 +472,11 @@ class Results:
             for k, name in enumerate(TRANSIENT):
                 cols[TRANSIENT_METRIC[name].column] = T[:, k]
         cols.update(self.located_columns())
+        for dim, (names, keys, arr) in self.extra_values.items():
+            a = arr[self.present]
+            for j, loc in enumerate(names):
+                for k, key in enumerate(keys):
+                    cols[located_column(key, loc)] = a[:, j, k]
         cols["comfort_dva"] = [iso2631.comfort_class(a) for a in M[:, METRICS.index("dva")]]
         cols["method"] = [self._method_of(d) for d in cols["damper"]]
         return cols
@@ -611,6 +634,15 @@ class Results:
                     data[f"{key}_at_{dim}"] = (dims + (dim,), arr[..., k],
                                                {"units": m.cf_unit,
                                                 "long_name": f"{m.label}, at each {dim}"})
+        for dim, (names, keys, arr) in self.extra_values.items():
+            if dim not in coords:
+                coords[dim] = (dim, np.array(names, dtype=object),
+                               {"long_name": "seat" if dim == "seat" else "wheel station"})
+            for k, key in enumerate(keys):
+                m = METRIC[key] if key in METRIC else TRANSIENT_METRIC[key]
+                data[f"{key}_at_{dim}"] = (dims + (dim,), arr[..., k],
+                                           {"units": m.cf_unit,
+                                            "long_name": f"{m.label}, at each {dim}"})
         name = getattr(self.study, "name", "")
         attrs = {"title": f"ridelab study {name}", "study": name, "method": self.method,
                  "source": f"ridelab {__version__}", "Conventions": "CF-1.8"}
@@ -825,6 +857,9 @@ def crossing_columns(histories) -> dict:
     cols["seed"] = np.repeat([int(t["seed"]) for t, _ in histories], n)
     for c in HISTORY_COLUMNS:
         cols[c] = np.concatenate([h[c] for _, h in histories])
+    for c in histories[0][1]:    # a model's further stations (travel_rear_m ...), if all have them
+        if c not in HISTORY_COLUMNS and all(c in h for _, h in histories):
+            cols[c] = np.concatenate([h[c] for _, h in histories])
     return cols
 
 

@@ -79,6 +79,14 @@ def run_study(study, progress: bool = False, method: str | None = None,
         cases = [c for c in cases if c.seed == study.seeds[0]]
     tags = [dict(c.tags) for c in cases]
     approximate = {}
+    if getattr(study, "model", None) is not None and _events_road(study):
+        from .events import run_model_crossings    # a model's crossings (issue 13 on 14)
+
+        metrics, extra, located, per, saved = run_model_crossings(cases)
+        res = Results(study, tags, metrics, method, {}, transient=extra, located=located,
+                      extra=per)
+        res.histories = [(t, s[2]) for t, s in zip(tags, saved)]   # crossings.csv
+        return res
     if getattr(study, "model", None) is not None:     # a vertical model (issue 13)
         return _run_model(study, cases, tags, method, workers, progress)
     if method == "spectral":

@@ -66,7 +66,8 @@ DAMPER = {
 ROAD = {"class", "gd_n0_m3", "n0_cycles_m", "waviness", "band", "band_kind", "n_waves",
         "length_m", "spacing", "profile", "random", "event", "tracks"}
 #: Keys of a ``[[road.event]]`` (ridelab.events).
-EVENT = {"type", "at_m", "length_m", "height_m", "ramp_m", "file", "width_m", "offset_m"}
+EVENT = {"type", "at_m", "length_m", "height_m", "ramp_m", "file", "width_m", "offset_m",
+         "track"}
 SPEEDS = {"start_kmh", "stop_kmh", "step_kmh", "list_kmh"}
 RUN = {"seeds", "method"}
 SOLVER = {"step_s", "run_in_s"}

@@ -292,11 +292,10 @@ def _parse_plain(data: dict, base_dir) -> Study:
         raise StudyError("road.profile: two tracks (columns left_m, right_m) are for "
                          "vehicle.model = 'full'; give distance_m, elevation_m for one track")
     contact = _contact(_table(data, "vehicle"), veh)
-    if spec is not None and isinstance(road, tuple):
-        raise StudyError(f"road.event: road events run on the seed's 3-DOF model only, not on "
-                         f"vehicle.model = {spec.model!r} (yet)")
     if isinstance(road, tuple):         # [[road.event]] (ridelab.events), on a random road or none
-        road = _event_road(road[0], contact, veh, dampers, road[1])
+        _event_tracks(road[0], spec, road[1], dampers, rears)
+        road = _event_road(road[0], contact, veh, dampers, road[1],
+                           _model_settle(spec, dampers, rears, contact))
     elif contact[0] != "point":
         raise StudyError(f"vehicle.contact = {contact[0]!r}: an enveloping tyre applies to roads "
                          "with [[road.event]] (a random road alone is taken with the point "
@@ -1219,6 +1218,10 @@ def _events(t: dict, base_dir) -> list:
         if typ not in ev.TYPES:
             raise StudyError(f"{where}.type = {typ!r}: must be one of {', '.join(ev.TYPES)}")
         at = check("road.event.at_m", e.get("at_m"), f"{where}.at_m")
+        track = e.get("track", "both")
+        if track not in ev.TRACKS:
+            raise StudyError(f"{where}.track = {track!r}: must be one of "
+                             f"{', '.join(map(repr, ev.TRACKS))} (the full vehicle's tracks)")
         if typ == "profile":
             bad = {"length_m", "height_m", "ramp_m"} & set(e)
             if bad:
@@ -1226,8 +1229,9 @@ def _events(t: dict, base_dir) -> list:
                                  "'profile' (the file gives its length and heights)")
             f = _str(e, "file", "", where)
             try:
-                out.append(ev.read_profile_event(_resolve(f, base_dir), at,
-                                                 max_rows=schema.MAX_PROFILE_POINTS))
+                out.append(dataclasses.replace(
+                    ev.read_profile_event(_resolve(f, base_dir), at,
+                                          max_rows=schema.MAX_PROFILE_POINTS), track=track))
             except ValueError as err:
                 raise StudyError(f"{where}.file: {err}") from None
             continue
@@ -1251,19 +1255,62 @@ def _events(t: dict, base_dir) -> list:
                     raise StudyError(f"{where}.{k}: only for type = 'cushion'")
                 extra[k] = check(f"road.event.{k}", e[k], f"{where}.{k}")
         try:
-            out.append(ev.Event(typ, at, length, height, ramp, **extra))
+            out.append(ev.Event(typ, at, length, height, ramp, track=track, **extra))
         except ValueError as err:
             raise StudyError(str(err).replace("road.event.", f"{where}.")) from None
     return out
 
 
-def _event_road(events: list, contact: tuple, veh: Vehicle, dampers, base=None) -> "EventRoad":
+def _event_road(events: list, contact: tuple, veh: Vehicle, dampers, base=None,
+                settle: float | None = None) -> "EventRoad":
     from .events import EventRoad, settle_time
 
     try:
-        return EventRoad(tuple(events), settle_time(veh, dampers), contact[0], base, contact[1])
+        return EventRoad(tuple(events), settle_time(veh, dampers) if settle is None else settle,
+                         contact[0], base, contact[1])
     except ValueError as e:
         raise StudyError(str(e)) from None
+
+
+def _event_tracks(events: list, spec, base, dampers, rears) -> None:
+    """``[[road.event]] track`` only on the full vehicle (two tracks), and on a random or
+    measured road the rear axle, ``a + b`` behind the front, must pass the last event."""
+    for i, e in enumerate(events):
+        if e.track != "both" and (spec is None or spec.model != "full"):
+            what = "the seed's 3-DOF model" if spec is None else f"model {spec.model!r}"
+            raise StudyError(f"road.event[{i}].track = {e.track!r}: one track only on "
+                             f"vehicle.model = 'full' ({what} runs on one track)")
+    if spec is None or base is None:
+        return
+    from .multi_engine import behind
+
+    L = float(behind(spec.build(dampers[0], rears[0])).max())
+    end = max(e.end_m for e in events)
+    if end + L > base.length:
+        raise StudyError(f"road.event: the last event ends at {end:g} m and the rear axle, "
+                         f"{L:g} m behind the front one, passes it at {end + L:g} m, beyond "
+                         f"the road's length {base.length:g} m (road.length_m or the profile)")
+
+
+def _model_settle(spec, dampers, rears, contact) -> float | None:
+    """The settling time of a crossing on a vertical model (issue 13; None: the seed's model):
+    :data:`ridelab.events.DECAY_TIMES` slowest decay times of the model with each damper (and
+    rear law) by its ``c_s0``, as :func:`ridelab.events.settle_time` for the seed's model."""
+    if spec is None:
+        return None
+    from .events import DECAY_TIMES
+    from .multi_engine import settle_time
+
+    if contact[0] != "point":
+        raise StudyError(f"vehicle.contact = {contact[0]!r}: the enveloping tyre runs on the "
+                         f"seed's 3-DOF model only, not on vehicle.model = {spec.model!r} "
+                         "(use 'point')")
+    try:
+        # multi_engine.settle_time is 3 decay times of the slowest mode
+        return max(settle_time(spec.build(d, r)) for d, r in zip(dampers, rears)) \
+            * DECAY_TIMES / 3.0
+    except ValueError as e:
+        raise StudyError(f"vehicle: {e}") from None
 
 
 def _road(t: dict, base_dir):
