@@ -416,7 +416,7 @@ class EventRoad:
             return self.base.length / speed
         return self.end_m / speed + self.settle_s
 
-    def sample(self, x0: float, dx: float, count: int, y: float | None = None
+    def sample(self, x0: float, dx: float, count: int, lat: float | None = None
                ) -> tuple[np.ndarray, np.ndarray]:
         """Elevation (m) and slope (m/m) of the events on ``x0 + j dx`` (the random road
         under them, if any, not included), ``x`` from the start of the run.
@@ -429,7 +429,7 @@ class EventRoad:
             Grid spacing, m (half an RK4 step times the speed).
         count : int
             Number of samples.
-        y : float, optional
+        lat : float, optional
             The wheel path's lateral position, m, positive to the left (the full
             vehicle's; :meth:`Event.on`, :meth:`Event.lateral_at`); None: a
             single-track model, every event on its one path.
@@ -442,15 +442,15 @@ class EventRoad:
         y = np.zeros(count)
         d = np.zeros(count)
         for e in self.events:
-            if not e.on(y):
+            if not e.on(lat):
                 continue
-            ye, de = e.shape(x - e.at_m, 0.0 if y is None else y)
+            ye, de = e.shape(x - e.at_m, 0.0 if lat is None else lat)
             y += ye
             d += de
         return y, d
 
     def input(self, x0: float, dx: float, count: int, speed: float, waves=None,
-              y: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+              lat: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The road the wheel takes as input on ``x0 + j dx``: the random road's waves (if
         any) plus the events, through the contact model.
 
@@ -473,7 +473,7 @@ class EventRoad:
         waves : ridelab.road.Waves, optional
             The random road's realisation (``base.waves(seed, speed)``); None on
             a flat road.
-        y : float, optional
+        lat : float, optional
             The wheel path's lateral position, m (as :meth:`sample`).
 
         Returns
@@ -484,7 +484,7 @@ class EventRoad:
         m = 0 if self.cam is None else int(math.ceil((self.cam.a_e + self.cam.l_s / 2) / dx)) + 2
         n, xs = count + 2 * m, x0 - m * dx
         if waves is None:
-            yy, d = self.sample(xs, dx, n, y)
+            yy, d = self.sample(xs, dx, n, lat)
             yd = d * speed
             if self.measured:                  # a measured profile under the events
                 yb, db = self._measured(xs, dx, n)
@@ -492,7 +492,7 @@ class EventRoad:
         else:
             yy, yd = np.empty(n), np.empty(n)
             waves.sample_into(xs, dx, speed, yy, yd)
-            ye, de = self.sample(xs, dx, n, y)
+            ye, de = self.sample(xs, dx, n, lat)
             yy += ye
             yd += de * speed
         if self.cam is not None:

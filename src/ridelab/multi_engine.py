@@ -275,7 +275,7 @@ def run_batch(cases: list[Case], history_every: int = 0):
         if synthetic and events is not None and events.cam is not None:
             # the enveloping tyre takes the random road and the events as one profile
             y[r], yd[r] = events.input(x_start - L, dx, count, v, lines[s][line],
-                                       y=ev_y(line))
+                                       lat=ev_y(line))
         elif synthetic:
             delayed(lines[s][line], L).sample_into(x_start, dx, v, y[r], yd[r])
             if events is not None:      # events added to the random road (ridelab.events)
@@ -283,7 +283,7 @@ def run_batch(cases: list[Case], history_every: int = 0):
                 y[r] += ye
                 yd[r] += de * v
         elif events is not None:        # through the tyre's contact model (ridelab.contact)
-            y[r], yd[r] = events.input(x_start - L, dx, count, v, y=ev_y(line))
+            y[r], yd[r] = events.input(x_start - L, dx, count, v, lat=ev_y(line))
         else:
             yy, dydx = _measured_line(road, ys[line], ys).sample(x_start - L, dx, count)
             y[r], yd[r] = yy, dydx * v
