@@ -269,3 +269,30 @@ def test_bad_event_keys_on_models_are_one_line_exit_2(tmp_path):
         "[road]\nrandom = false\n", "[road]\nclass = 'C'\nlength_m = 100.0\n")
     with pytest.raises(StudyError, match="rear axle"):
         parse_study(tomllib.loads(text), None)
+
+
+ROUGH = "[road]\nclass = 'E'\n[speeds]\nlist_kmh = [60.0]\n"
+
+
+def test_random_road_with_lift_off_gives_tyre_columns_per_station():
+    seed = ("name = 's'\n[vehicle]\npreset = 'bus-table1'\nlift_off = true\n"
+            "[[damper]]\nname = 'd'\ntype = 'linear'\nc_s0 = 10000.0\n" + ROUGH)
+    pitch = _pitch([HUMP], extra="lift_off = true\n").split("[road]")[0].replace(
+        f"[speeds]\nlist_kmh = {SPEEDS}\n", "") + ROUGH
+    for text, axles in ((seed, ("front",)), (pitch, ("front", "rear"))):
+        st = parse_study(tomllib.loads(text), None)
+        t = run_study(st).table()
+        # the kernel's own accumulators, from a direct run of the same cases
+        cases = st.cases()
+        _, _, _, out = multi_engine.run_batch(cases)
+        for j, ax in enumerate(axles):
+            off, low = t[f"tyre_off_{ax}_s"], t[f"tyre_load_min_{ax}_n"]
+            np.testing.assert_array_equal(off, out.station["off_s"][:, j])
+            np.testing.assert_array_equal(low, out.station["tyre_min_n"][:, j])
+            # the unilateral tyre never pulls the road: its smallest load is 0, not below
+            assert np.all(np.asarray(low) >= 0)
+        # class E at 60 km/h lifts the seed bus's wheel (peak TDL > 1, the lift-off warning)
+        assert np.max(t[f"tyre_off_{axles[0]}_s"]) > 0
+    # without the nonlinear options a random road's results.csv keeps its columns
+    lin = run_study(parse_study(tomllib.loads(seed.replace("lift_off = true\n", "")), None))
+    assert not [c for c in lin.table() if c.startswith("tyre_")]

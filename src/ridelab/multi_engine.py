@@ -428,7 +428,8 @@ def plan(cases: list[Case]) -> list[list[int]]:
     return out
 
 
-def simulate_located(cases: list[Case], workers: int | None = None, progress=None):
+def simulate_located(cases: list[Case], workers: int | None = None, progress=None,
+                     extra: dict | None = None):
     """Metrics of model cases: the seed columns and per location, in case order.
 
     Parameters
@@ -439,26 +440,40 @@ def simulate_located(cases: list[Case], workers: int | None = None, progress=Non
         Threads (default: the CPU count); the results do not depend on it.
     progress : callable, optional
         Called with the number of cases finished after each batch.
+    extra : dict, optional
+        Metrics per seat and station to add (:func:`located_extra`, e.g.
+        :data:`ridelab.metrics.LOCATED_TYRE`).
 
     Returns
     -------
     metrics : ndarray, shape (len(cases), len(METRICS))
     located : Located
+    per : dict, only if ``extra`` is given
+        :func:`located_extra`, rows in case order.
     """
+    from . import multibody
+
     batches = plan(cases)
+    model = cases[0].lumped()
+    per: dict = {}
     met = np.full((len(cases), len(METRICS)), np.nan)
     loc = Located.empty(cases[0].lumped(), len(cases))
     workers = workers or os.cpu_count() or 1
 
     def work(idx):
-        m, lo, _, _ = run_batch([cases[i] for i in idx])
-        return idx, m, lo
+        m, lo, grids, mo = run_batch([cases[i] for i in idx])
+        ex = located_extra(multibody.metrics(mo, grids[0].h), model, extra) if extra else {}
+        return idx, m, lo, ex
 
     with ThreadPoolExecutor(workers) if workers > 1 and len(batches) > 1 else nullcontext() as ex:
-        for idx, m, lo in (ex.map if ex is not None else map)(work, batches):
+        for idx, m, lo, more in (ex.map if ex is not None else map)(work, batches):
             met[idx] = m
             loc.seat[idx] = lo.seat
             loc.axle[idx] = lo.axle
+            for d, (nm, ks, a) in more.items():
+                if d not in per:
+                    per[d] = (nm, ks, np.full((len(cases),) + a.shape[1:], np.nan))
+                per[d][2][idx] = a
             if progress:
                 progress(len(idx))
-    return met, loc
+    return (met, loc, per) if extra else (met, loc)

@@ -101,6 +101,15 @@ def run_study(study, progress: bool = False, method: str | None = None,
         res = Results(study, tags, np.asarray(metrics), method, approximate, transient=extra)
         res.histories = [(t, s[2]) for t, s in zip(tags, saved)]   # crossings.csv
         return res
+    elif _nonlinear_in_process(cases):
+        # nonlinear options on the seed's model (ridelab.multi_engine, in process as a model
+        # study): the seed's columns and the smallest tyre load and time off the road of its
+        # station (LOCATED_TYRE), so that lift-off on a rough road shows in results.csv
+        from .metrics import LOCATED_TYRE
+        from .multi_engine import simulate_located
+
+        metrics, _, per = simulate_located(cases, workers, extra=LOCATED_TYRE)
+        return Results(study, tags, metrics, method, approximate, extra=per)
     else:
         from .executors import run_chunks
 
@@ -108,6 +117,12 @@ def run_study(study, progress: bool = False, method: str | None = None,
                              scheduler=scheduler, chunk_size=chunk_size, store=store,
                              executor=executor, info=info)
     return Results(study, tags, np.asarray(metrics), method, approximate)
+
+
+def _nonlinear_in_process(cases) -> bool:
+    """Whether every case has nonlinear options (``[vehicle] lift_off``, ``[vehicle.stops]``):
+    such a seed-model study runs in process through :mod:`ridelab.multi_engine`."""
+    return bool(cases) and all(c.nonlinear is not None for c in cases)
 
 
 def _events_road(study) -> bool:
@@ -134,9 +149,18 @@ def _run_model(study, cases, tags, method, workers, progress) -> Results:
         from tqdm import tqdm
 
         bar = tqdm(total=len(cases), unit="sim", desc="simulating", dynamic_ncols=True)
+    # with nonlinear options (lift_off, stops) the smallest tyre load and time off the road
+    # per station too (ridelab.metrics.LOCATED_TYRE): lift-off on a rough road at speed
+    from .metrics import LOCATED_TYRE
+
+    more = LOCATED_TYRE if any(c.nonlinear is not None for c in cases) else None
+    per = None
     try:
-        metrics, located = simulate_located(cases, workers, bar.update if bar else None)
+        got = simulate_located(cases, workers, bar.update if bar else None, extra=more)
+        metrics, located = got[:2]
+        if more:
+            per = got[2]
     finally:
         if bar is not None:
             bar.close()
-    return Results(study, tags, metrics, method, {}, located=located)
+    return Results(study, tags, metrics, method, {}, located=located, extra=per)

@@ -157,6 +157,9 @@ def _run(painter, study, out, method, workers, scheduler, chunk_size, force, qui
     if s.model is not None and (scheduler or chunk_size):
         fail("--scheduler, --chunk-size: a vehicle-model study (vehicle.model = "
              f"{s.model.model!r}) runs in this process, unchunked (give neither)")
+    if s.model is None and s.nonlinear is not None and (scheduler or chunk_size):
+        fail("--scheduler, --chunk-size: a study with vehicle.lift_off or [vehicle.stops] "
+             "runs in this process, unchunked (give neither)")
     if _events_road(s) and (scheduler or workers or chunk_size):
         fail("--scheduler, --workers, --chunk-size: a study with road events runs its "
              "crossings in this process, unchunked (give none of them)")
