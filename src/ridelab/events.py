@@ -884,7 +884,8 @@ def run_model_crossings(cases):
 
 def crossing_figure(histories, speed_kmh: float | None = None):
     """A figure of crossings: Wk-weighted seat acceleration, suspension travel and tyre load
-    against distance, one line per damper, at one speed.
+    against distance (travelled by the front axle), one line per damper, at one speed; a
+    pitch-plane model's rear axle dashed.
 
     Parameters
     ----------
@@ -911,7 +912,10 @@ def crossing_figure(histories, speed_kmh: float | None = None):
             continue            # one seed per damper
         seen.add(t["damper"])
         for ax, (c, sc, _) in zip(axes, rows):
-            ax.plot(h["x_m"], h[c] * sc, lw=0.8, label=str(t["damper"]))
+            line, = ax.plot(h["x_m"], h[c] * sc, lw=0.8, label=str(t["damper"]))
+            rear = {"travel_m": "travel_rear_m", "tyre_load_n": "tyre_load_rear_n"}.get(c)
+            if rear in h:           # a pitch-plane model's rear axle, dashed
+                ax.plot(h["x_m"], h[rear] * sc, lw=0.8, ls="--", color=line.get_color())
     for ax, (_, _, lab) in zip(axes, rows):
         ax.set_ylabel(lab)
         ax.grid(True, alpha=0.3)
