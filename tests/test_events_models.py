@@ -29,7 +29,7 @@ from ridelab.metrics import METRICS, TRANSIENT
 from ridelab.outputs import write_run
 from ridelab.results import read_variables
 from ridelab.runner import run_study
-from ridelab.study import StudyError, parse_study
+from ridelab.study import StudyError, load_study, parse_study
 
 A, B, M_S = 3.8, 2.2, 11000.0
 L = A + B
@@ -296,3 +296,13 @@ def test_random_road_with_lift_off_gives_tyre_columns_per_station():
     # without the nonlinear options a random road's results.csv keeps its columns
     lin = run_study(parse_study(tomllib.loads(seed.replace("lift_off = true\n", "")), None))
     assert not [c for c in lin.table() if c.startswith("tyre_")]
+
+
+def test_a_full_event_study_record_parses_back(tmp_path):
+    # study.toml of a run folder: the event's track is recorded, and a flat road carries no
+    # road.tracks (the coherence of a random road), so that the record parses back equal
+    st = parse_study(tomllib.loads(_full([dict(HUMP, track="right")])), None)
+    write_run(run_study(st), tmp_path / "run", figures=False)
+    back = load_study(tmp_path / "run" / "study.toml")
+    assert back.road.events == st.road.events and back.road.events[0].track == "right"
+    assert back.road.settle_s == st.road.settle_s

@@ -1503,8 +1503,10 @@ def resolved(study: Study) -> dict:
             out["road"] = {**_random_record(r.base), "random": True, "event": r.record()}
     else:
         out["road"] = _random_record(r)
-    if study.model is not None and study.model.model == "full" and not isinstance(r, MeasuredRoad):
-        out["road"]["tracks"] = study.tracks
+    random_part = isinstance(r, RoadSpec) or (isinstance(r, EventRoad)
+                                              and isinstance(r.base, RoadSpec))
+    if study.model is not None and study.model.model == "full" and random_part:
+        out["road"]["tracks"] = study.tracks     # (a flat or measured road has no coherence)
     if study.nonlinear is not None:
         out["vehicle"].update(_nonlinear_record(study.nonlinear))
     out["speeds"] = {"list_kmh": [float(round(v, 9)) for v in study.speeds_kmh]}
