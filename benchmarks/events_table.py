@@ -11,7 +11,8 @@ the road; the wheel flies until it lands):
 * the pitch-plane bus preset (``ridelab.models.bus_preset("pitch-plane")``: GMC PD-4107
   body, axles and seats ASSUMED, ``ridelab.models.BUS_SOURCE``), dampers per axle at the
   seed's damping ratio on each axle's share of the body (as benchmarks/models_table.py),
-  run through ``ridelab.multi_engine`` / ``ridelab.multibody`` (the rear axle meets each
+  run as a study file gives it (``vehicle.model = "pitch-plane"``, ``preset = "bus-gmc"``,
+  per-axle ``[[damper]]``; ``ridelab.events.run_model_crossings``: the rear axle meets each
   event a wheelbase later), point contact.
 
 Events:
@@ -30,15 +31,10 @@ Usage: python benchmarks/events_table.py   (raw output: benchmarks/events_table_
 
 import math
 
-import numpy as np
-
 from _common import ridelab  # noqa: F401  (the source tree on the path)
-from ridelab import damper, events, multibody
-from ridelab.cases import Case
+from ridelab import damper
 from ridelab.models import bus_preset
-from ridelab.multibody import Nonlinear
 from ridelab.study import parse_study
-from ridelab.vehicle import BUS_TABLE1
 
 EVENTS = {
     "round-top hump 3.7 m x 75 mm": {"type": "round-top", "at_m": 10.0, "length_m": 3.7,
@@ -90,35 +86,45 @@ def pitch_dampers():
                   damper.two_stage(c_r, name="two-stage", **TWO_STAGE))]
 
 
-def pitch_table(title: str, event: dict) -> None:
-    from ridelab import multi_engine
+def _law_table(law) -> dict:
+    """A damper law as a study file's inline table (linear or two-stage)."""
+    if law.kind == "linear":
+        return {"type": "linear", "c_s0": law.c_equivalent}
+    return {"type": "two-stage", "c_s0": law.c_equivalent, **TWO_STAGE}
 
-    bus, laws = pitch_dampers()
-    ev = events.Event(event["type"], event["at_m"], event["length_m"], event["height_m"])
-    # run until the rear axle has crossed too and the slowest mode has decayed (events.py:
-    # DECAY_TIMES decay times of the linearised model, each axle by its c_s0)
-    model = bus.build(laws[0][1], laws[0][2])
-    fn, zeta = model.damped_modes(np.array([st.damper.c_equivalent for st in model.stations]))
-    settle = events.DECAY_TIMES / float(np.min(2 * np.pi * fn * zeta))
-    settle += bus.wheelbase / (min(SPEEDS_KMH) / 3.6)
-    road = events.EventRoad((ev,), settle)
-    print(f"\npitch-plane bus (bus_preset('pitch-plane')), {title}, point contact, "
-          "lift_off = true\n")
+
+def pitch_study(event: dict):
+    """The pitch-plane bus preset over one event on a flat road, as a study file would give it
+    (``[vehicle] model = "pitch-plane"``, ``preset = "bus-gmc"``, per-axle ``[[damper]]``)."""
+    _, laws = pitch_dampers()
+    data = {"name": "events-pitch",
+            "vehicle": {"model": "pitch-plane", "preset": "bus-gmc", "lift_off": True},
+            "damper": [{"name": n, "front": _law_table(f), "rear": _law_table(r)}
+                       for n, f, r in laws],
+            "road": {"random": False, "event": [event]},
+            "speeds": {"list_kmh": SPEEDS_KMH}}
+    return parse_study(data, None)
+
+
+def pitch_table(title: str, event: dict) -> None:
+    # through the study pipeline (ridelab.events.run_model_crossings): each axle meets the
+    # event at its own place, the run lasts until the rear axle has passed it and the
+    # slowest mode has decayed (DECAY_TIMES decay times of the model, each law by its c_s0)
+    t = ridelab.run_study(pitch_study(event)).table()
+    print(f"\npitch-plane bus (vehicle.model = 'pitch-plane', preset = 'bus-gmc'), {title}, "
+          "point contact, lift_off = true\n")
     print("| km/h | damper | VDV m/s^1.75 | seat peak m/s2 | travel front mm (bump/rebound) | "
           "travel rear mm (bump/rebound) | min tyre load front/rear kN | off road front/rear s |")
     print("|---|---|---|---|---|---|---|---|")
-    for kmh in SPEEDS_KMH:
-        cases = [Case(BUS_TABLE1, f, road, kmh / 3.6, 1, model=bus, rear_damper=r,
-                      nonlinear=Nonlinear(unilateral=True)) for _, f, r in laws]
-        _, _, grids, out = multi_engine.run_batch(cases)
-        mm = multibody.metrics(out, grids[0].h)
-        for l, (name, _, _) in enumerate(laws):
-            tr = [f"{mm['sddmax'][l, i] * 1e3:.1f}/{-mm['sddmin'][l, i] * 1e3:.1f}"
-                  for i in range(2)]
-            print(f"| {kmh:g} | {name} | {mm['vdv'][l, 0]:.3f} | {mm['admax'][l, 0]:.2f} | "
-                  f"{tr[0]} | {tr[1]} | {mm['tyre_min_n'][l, 0] * 1e-3:.2f}/"
-                  f"{mm['tyre_min_n'][l, 1] * 1e-3:.2f} | {mm['off_s'][l, 0]:.3f}/"
-                  f"{mm['off_s'][l, 1]:.3f} |")
+    rows = sorted(range(len(t["damper"])), key=lambda i: (t["speed_kmh"][i], t["damper"][i]))
+    for i in rows:
+        tr = [f"{t[f'travel_bump_{a}_m'][i] * 1e3:.1f}/{t[f'travel_rebound_{a}_m'][i] * 1e3:.1f}"
+              for a in ("front", "rear")]
+        print(f"| {t['speed_kmh'][i]:g} | {t['damper'][i]} | {t['vdv_m_s1_75'][i]:.3f} | "
+              f"{t['seat_peak_m_s2'][i]:.2f} | {tr[0]} | {tr[1]} | "
+              f"{t['tyre_load_min_front_n'][i] * 1e-3:.2f}/"
+              f"{t['tyre_load_min_rear_n'][i] * 1e-3:.2f} | {t['tyre_off_front_s'][i]:.3f}/"
+              f"{t['tyre_off_rear_s'][i]:.3f} |")
 
 
 def main():

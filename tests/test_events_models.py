@@ -16,7 +16,6 @@ the other in the other run changes the input by O(1e-16) only.
 
 from __future__ import annotations
 
-import math
 import subprocess
 import sys
 import tomllib
@@ -25,7 +24,7 @@ import numpy as np
 import pytest
 
 from ridelab import iso2631, multi_engine
-from ridelab.metrics import METRICS, TRANSIENT
+from ridelab.metrics import TRANSIENT
 from ridelab.outputs import write_run
 from ridelab.results import read_variables
 from ridelab.runner import run_study
