@@ -305,3 +305,15 @@ def test_a_full_event_study_record_parses_back(tmp_path):
     back = load_study(tmp_path / "run" / "study.toml")
     assert back.road.events == st.road.events and back.road.events[0].track == "right"
     assert back.road.settle_s == st.road.settle_s
+
+
+def test_seed_study_with_lift_off_refuses_chunks_in_one_line(tmp_path):
+    # it runs in process through multi_engine (as a model study): --chunk-size would be ignored
+    f = tmp_path / "s.toml"
+    f.write_text("name = 's'\n[vehicle]\npreset = 'bus-table1'\nlift_off = true\n"
+                 "[[damper]]\nname = 'd'\ntype = 'linear'\nc_s0 = 10000.0\n" + ROUGH)
+    r = subprocess.run([sys.executable, "-m", "ridelab", "run", str(f), "--out",
+                        str(tmp_path / "out"), "-q", "--chunk-size", "2"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "--chunk-size" in r.stderr and not (tmp_path / "out" / "results.csv").exists()
