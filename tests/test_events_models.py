@@ -317,3 +317,13 @@ def test_seed_study_with_lift_off_refuses_chunks_in_one_line(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert "--chunk-size" in r.stderr and not (tmp_path / "out" / "results.csv").exists()
+
+
+def test_per_location_transient_columns_read_back_from_the_run_folder(tmp_path):
+    from ridelab.results import read_results
+
+    p = _run(_pitch([HUMP], extra="lift_off = true\n"))
+    write_run(p, tmp_path / "run", figures=False)
+    back = read_results(tmp_path / "run").table()
+    for c in ("vdv_rear_m_s1_75", "travel_rebound_rear_m", "tyre_off_front_s"):
+        np.testing.assert_array_equal(back[c], p.table()[c])

@@ -1178,6 +1178,7 @@ def _from_netcdf(study, path) -> Results:
     except (OSError, ValueError, RuntimeError) as e:
         raise StudyError(f"{path}: cannot read: {e}".splitlines()[0]) from None
     res = Results.from_array(study, values, present, coords, method, approx)
+    _read_extra(res, data)
     if located is not None:
         res.locations = located
         for dim, name in (("seat", "seat_values"), ("axle", "axle_values")):
@@ -1185,6 +1186,21 @@ def _from_netcdf(study, path) -> Results:
             a.flags.writeable = False
             setattr(res, name, a)
     return res
+
+
+def _read_extra(res: Results, data: dict) -> None:
+    """The per-seat and per-station metrics beyond LOCATED (a model's crossing, nonlinear
+    options: ``<key>_at_<dim>`` of LOCATED_TRANSIENT or LOCATED_TYRE) from results.nc, in place."""
+    from .metrics import LOCATED_TRANSIENT, LOCATED_TYRE
+
+    for dim in ("seat", "axle"):
+        keys = [k for k in dict.fromkeys(LOCATED_TRANSIENT.get(dim, ()) + LOCATED_TYRE.get(dim, ()))
+                if f"{k}_at_{dim}" in data]
+        if keys and dim in data:
+            a = np.stack([np.asarray(data[f"{k}_at_{dim}"][1], dtype=float) for k in keys],
+                         axis=-1)
+            a.flags.writeable = False
+            res.extra_values[dim] = (tuple(str(x) for x in data[dim][1]), tuple(keys), a)
 
 
 def _from_csv(study, csv) -> Results:
