@@ -220,10 +220,14 @@ def test_figure_draws_four_cases_by_default(monkeypatch, tmp_path):
 
 
 def test_write_pareto_figure_only_for_three_designs_or_more(monkeypatch, tmp_path):
-    class R:                                  # the two attributes write_pareto_figure reads
+    from ridelab.metrics import METRICS
+
+    class R:                                  # the attributes write_pareto_figure reads
         def __init__(self, n, pareto_settings):
             self.dampers = DAMPERS[:n]
             self.study = type("S", (), {"pareto": pareto_settings})()
+            # a DVA at every simulation: the study's own objectives (pareto.study_settings)
+            self.values = np.ones((1, n, 1, 1, len(METRICS)))
 
     calls = []
     monkeypatch.setattr(pareto, "write_figure", lambda res, path, **kw:
